@@ -4,7 +4,10 @@
 // step, a random push at a random time, then the CoM propagated exactly with the CoP of the
 // previous solve. "Warm" starts each solve from the previous tick's solution.
 // Reported: the mean per solve (Google Benchmark's time) and, as counters, the median and p99
-// per solve (each state timed over 8 repeated solves) and the SLSQP / exact ratio of medians.
+// per solve over the same 10,000 states (each state timed over 8 repeated solves), and on the SLSQP
+// rows the SLSQP / exact ratio of medians in the same mode (cold / cold, warm / warm) of this run
+// (`slsqp_over_exact`). Run: build/bench/qcqp_benchmark --benchmark_repetitions=5 (medians of the
+// repetitions in the *_median rows).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -103,7 +106,8 @@ void Latencies(QcqpSolverType type, bool warm, double* median, double* p99) {
   *p99 = lat[lat.size() * 99 / 100];
 }
 
-double g_exact_cold_median = NAN;
+// medians of this run, [solver][warm], for the ratios
+double g_median[2][2] = {{NAN, NAN}, {NAN, NAN}};
 
 void RunSolves(benchmark::State& state, QcqpSolverType type, bool warm) {
   const std::vector<Tick>& ticks = Ticks();
@@ -120,10 +124,11 @@ void RunSolves(benchmark::State& state, QcqpSolverType type, bool warm) {
   }
   double median, p99;
   Latencies(type, warm, &median, &p99);
-  if (type == QcqpSolverType::kExact && !warm) g_exact_cold_median = median;
+  const int t = type == QcqpSolverType::kExact ? 0 : 1;
+  g_median[t][warm] = median;
   state.counters["median_us"] = median;
   state.counters["p99_us"] = p99;
-  if (std::isfinite(g_exact_cold_median)) state.counters["median_vs_exact_cold"] = median / g_exact_cold_median;
+  if (t == 1 && std::isfinite(g_median[0][warm])) state.counters["slsqp_over_exact"] = median / g_median[0][warm];
 }
 
 void BM_QcqpExactCold(benchmark::State& s) { RunSolves(s, QcqpSolverType::kExact, false); }

@@ -27,6 +27,10 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   if (std::fabs(st.swing_x) > o.max_abs_swing_foot || std::fabs(st.swing_y) > o.max_abs_swing_foot) return false;
   if (std::fabs(st.s_x_ref) > o.max_abs_swing_foot || std::fabs(st.s_y_ref) > o.max_abs_swing_foot) return false;
   if (st.T_ref > 10.0 * o.T_max) return false;
+  // the plan's own step: NaN means "none" (use s_ref); anything else must be a finite, sane step
+  for (double nom : {st.s_x_nom, st.s_y_nom}) {
+    if (!std::isnan(nom) && !(std::fabs(nom) <= o.max_abs_swing_foot)) return false;
+  }
 
   omega_ = o.Omega();  // Eq. (1)
   linearized_ = o.bilinear_form == BilinearForm::kLinearized;
@@ -163,32 +167,27 @@ void QcqpProblem::Value(double u, double E, ValueAtU* out) const noexcept {
   const double Einv = 1.0 / E;
   const double ch = 0.5 * (E + Einv), sh = 0.5 * (E - Einv);  // Eq. (4), (14) by construction
   double dv = 0.0;
-  double v = TimeCost(ch, sh, &dv);
+  const double v = TimeCost(ch, sh, &dv);
+  AxisPair pair;
+  PackAxes(axis_[0], axis_[1], omega_, velocity_relaxed_, &pair);
+  PairValue z;
+  EvalAxisPair(pair, u, E, Einv, &z);
   for (int i = 0; i < 2; ++i) {
-    AxisValue z;
-    EvalAxisValue(axis_[i], omega_, velocity_relaxed_, u, E, ch, sh, &z);
-    v += z.value;
-    dv += z.dvalue;
-    out->s[i] = z.s;
-    out->p[i] = z.p;
-    out->s_active[i] = z.s_active;
-    out->p_active[i] = z.p_active;
+    out->s[i] = z.s[i];
+    out->p[i] = z.p[i];
+    out->s_active[i] = z.s[i] <= z.s_lo[i] ? -1 : (z.s[i] >= z.s_hi[i] ? 1 : 0);
+    out->p_active[i] = z.p[i] <= axis_[i].p_min ? -1 : (z.p[i] >= axis_[i].p_max ? 1 : 0);
   }
   out->u = u;
-  out->value = v;
-  out->dvalue = dv;
+  out->value = v + z.value;
+  out->dvalue = dv + z.dvalue;
 }
 
 double QcqpProblem::ValueAndSlope(double u, double E, double* dvalue) const noexcept {
-  const double Einv = 1.0 / E;
-  const double ch = 0.5 * (E + Einv), sh = 0.5 * (E - Einv);
-  double dv = 0.0;
-  double v = TimeCost(ch, sh, &dv);
-  AxisValue zx, zy;
-  EvalAxisValue(axis_[0], omega_, velocity_relaxed_, u, E, ch, sh, &zx);
-  EvalAxisValue(axis_[1], omega_, velocity_relaxed_, u, E, ch, sh, &zy);
-  *dvalue = dv + zx.dvalue + zy.dvalue;
-  return v + zx.value + zy.value;
+  ValueAtU v;
+  Value(u, E, &v);
+  *dvalue = v.dvalue;
+  return v.value;
 }
 
 double QcqpProblem::Objective(const double X[6], double grad[6]) const noexcept {

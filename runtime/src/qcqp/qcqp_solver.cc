@@ -1,6 +1,8 @@
 #include "gaitsynth/qcqp/qcqp_solver.h"
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/qcqp/exact_search.h"
@@ -23,10 +25,40 @@ bool IsFinite(const QcqpSolution& x) noexcept {
 
 }  // namespace
 
-QcqpSolver::QcqpSolver(const QcqpOptions& options) : options_(options) {
+// The options with every contradictory or non-finite bound pair replaced by the Table V default.
+QcqpOptions SanitizedBounds(const QcqpOptions& o) noexcept {
+  const QcqpOptions d;
+  QcqpOptions b = o;
+  auto pair = [](double* lo, double* hi, double d_lo, double d_hi, double floor) {
+    if (!(std::isfinite(*lo) && std::isfinite(*hi) && *lo >= floor && *lo < *hi)) *lo = d_lo, *hi = d_hi;
+  };
+  pair(&b.s_x_min, &b.s_x_max, d.s_x_min, d.s_x_max, -INFINITY);
+  pair(&b.s_y_abs_min, &b.s_y_abs_max, d.s_y_abs_min, d.s_y_abs_max, 0.0);
+  pair(&b.T_min, &b.T_max, d.T_min, d.T_max, 0.0);
+  pair(&b.p_x_min, &b.p_x_max, d.p_x_min, d.p_x_max, -INFINITY);
+  pair(&b.p_y_min, &b.p_y_max, d.p_y_min, d.p_y_max, -INFINITY);
+  if (!(std::isfinite(b.g) && b.g > 0.0 && std::isfinite(b.z_c) && b.z_c > 0.0)) b.g = d.g, b.z_c = d.z_c;
+  return b;
+}
+
+QcqpSolver::QcqpSolver(const QcqpOptions& options) : options_(options), safe_bounds_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw Error(error);
   sqp_ = std::make_unique<SqpWorkspace>(options_);
+}
+
+QcqpSolver::QcqpSolver(const QcqpOptions& options, std::nothrow_t) noexcept
+    : options_(options), safe_bounds_(SanitizedBounds(options)) {
+  try {
+    options_valid_ = options_.Validate(&options_error_);
+    if (options_valid_) sqp_ = std::make_unique<SqpWorkspace>(options_);
+  } catch (const std::exception& e) {  // NLopt set-up failed, or no memory
+    options_valid_ = false;
+    options_error_ = e.what();
+  } catch (...) {
+    options_valid_ = false;
+  }
+  if (options_valid_) safe_bounds_ = options_;
 }
 
 QcqpSolver::~QcqpSolver() = default;
@@ -41,8 +73,9 @@ void QcqpSolver::SetWarmStart(const QcqpSolution& previous, SupportLeg leg, doub
 }
 
 QcqpSolution QcqpSolver::StaticSafeOutput(const QcqpState& st) const noexcept {
-  // without a valid problem: previous solution (or reference) clamped to the static bounds
-  const QcqpOptions& o = options_;
+  // without a valid problem: previous solution (or reference) clamped to the static bounds (and to
+  // the state's step box when that is usable)
+  const QcqpOptions& o = safe_bounds_;
   const bool left = st.support_leg == SupportLeg::kLeft;
   const double sy_lo = left ? -o.s_y_abs_max : o.s_y_abs_min;
   const double sy_hi = left ? -o.s_y_abs_min : o.s_y_abs_max;
@@ -53,14 +86,24 @@ QcqpSolution QcqpSolver::StaticSafeOutput(const QcqpState& st) const noexcept {
   const double sy = use_prev ? previous_.s_y : st.s_y_ref;
   const double px = use_prev ? previous_.p_x : 0.0, py = use_prev ? previous_.p_y : 0.0;
   const double T = use_prev ? previous_.T : st.T_ref;
+  double sx_lo = o.s_x_min, sx_hi = o.s_x_max;
+  double sy_lo_box = sy_lo, sy_hi_box = sy_hi;
+  if (st.step_box && std::isfinite(st.s_x_lo + st.s_x_hi + st.s_y_lo + st.s_y_hi) && st.s_x_lo <= st.s_x_hi &&
+      st.s_y_lo <= st.s_y_hi) {
+    // the box clamped into the step bounds, as QcqpProblem::Setup does
+    sx_lo = Clamp(st.s_x_lo, o.s_x_min, o.s_x_max), sx_hi = Clamp(st.s_x_hi, o.s_x_min, o.s_x_max);
+    sy_lo_box = Clamp(st.s_y_lo, sy_lo, sy_hi), sy_hi_box = Clamp(st.s_y_hi, sy_lo, sy_hi);
+  }
   QcqpSolution x;
-  x.s_x = std::isfinite(sx) ? Clamp(sx, o.s_x_min, o.s_x_max) : 0.5 * (o.s_x_min + o.s_x_max);
-  x.s_y = std::isfinite(sy) ? Clamp(sy, sy_lo, sy_hi) : 0.5 * (sy_lo + sy_hi);
+  x.s_x = std::isfinite(sx) ? Clamp(sx, sx_lo, sx_hi) : 0.5 * (sx_lo + sx_hi);
+  x.s_y = std::isfinite(sy) ? Clamp(sy, sy_lo_box, sy_hi_box) : 0.5 * (sy_lo_box + sy_hi_box);
   x.p_x = Clamp(std::isfinite(px) ? px : 0.0, o.p_x_min, o.p_x_max);
   x.p_y = Clamp(std::isfinite(py) ? py : 0.0, py_lo, py_hi);
   x.T = std::isfinite(T) ? Clamp(T, o.T_min, o.T_max) : 0.5 * (o.T_min + o.T_max);
-  const double t_e = std::isfinite(st.t_e) && st.t_e >= 0.0 ? st.t_e : 0.0;
-  x.delta_T = x.T > t_e ? x.T - t_e : 0.0;
+  // T within [T_min, T_max] and not before now (t_e past T_max: land now at T_max, as Setup clamps)
+  const double t_e = std::isfinite(st.t_e) && st.t_e >= 0.0 ? std::min(st.t_e, o.T_max) : 0.0;
+  if (x.T < t_e) x.T = t_e;
+  x.delta_T = x.T - t_e;
   const double u = o.Omega() * x.delta_T;
   x.t_ch = std::cosh(u);  // Eq. (4)
   x.t_sh = std::sinh(u);
@@ -89,6 +132,10 @@ void QcqpSolver::Fallback(const QcqpState& st, bool problem_valid, QcqpTerminati
 
 void QcqpSolver::Solve(const QcqpState& st, QcqpSolution* solution, QcqpSummary* summary) noexcept {
   *summary = QcqpSummary();
+  if (!options_valid_) {
+    Fallback(st, false, QcqpTermination::kInvalidOptions, solution, summary);
+    return;
+  }
   if (!problem_.Setup(options_, st)) {
     Fallback(st, false, QcqpTermination::kInvalidState, solution, summary);
     return;
@@ -108,7 +155,7 @@ void QcqpSolver::Solve(const QcqpState& st, QcqpSolution* solution, QcqpSummary*
     ExactSearch(problem_, options_, warm_u, &r);
     x = problem_.MakeSolution(r.best.u, r.best.s, r.best.p);
     summary->iterations = r.evaluations;
-    termination = QcqpTermination::kConverged;
+    termination = r.budget_exhausted ? QcqpTermination::kMaxIterations : QcqpTermination::kConverged;
     tolerance = kExactFeasibilityTolerance;
   } else {
     const QcqpSolution x0 = warm ? problem_.Project(previous_.s_x, previous_.s_y, previous_.p_x, previous_.p_y,
@@ -181,6 +228,7 @@ const char* ToString(QcqpTermination t) {
     case QcqpTermination::kSolverFailure: return "solver_failure";
     case QcqpTermination::kNonFiniteResult: return "non_finite_result";
     case QcqpTermination::kInvalidState: return "invalid_state";
+    case QcqpTermination::kInvalidOptions: return "invalid_options";
   }
   return "unknown";
 }

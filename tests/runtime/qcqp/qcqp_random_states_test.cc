@@ -1,7 +1,9 @@
 // Property tests of the QCQP over thousands of seeded random states: feasibility, eq. (14),
-// first-order optimality, and the exact method against SLSQP and a dense grid reference.
+// first-order optimality, and the exact method against SLSQP and a brute-force reference that shares
+// no code with the exact method's value function (see ReferenceCost).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -11,7 +13,7 @@
 namespace gaitsynth::qcqp {
 namespace {
 
-constexpr int kNumStates = 4000;
+constexpr int kNumStates = 10000;
 
 TEST(QcqpRandomStates, ExactOutputsSatisfyAllConstraintsAndEquation14) {
   QcqpSolver solver{QcqpOptions()};
@@ -43,7 +45,7 @@ TEST(QcqpRandomStates, ExactOutputsSatisfyAllConstraintsAndEquation14) {
 
 TEST(QcqpRandomStates, ExactSatisfiesKktOfTheFixedDurationSubproblemAndIsLocallyOptimalInDuration) {
   QcqpSolver solver{QcqpOptions()};
-  double worst_kkt = 0.0, worst_local = 0.0;
+  double worst_kkt = 0.0, worst_local = 0.0, worst_value_gap = 0.0;
   for (const QcqpState& st : testing::RandomStates(kNumStates, 102)) {
     QcqpSolution x;
     QcqpSummary sum;
@@ -67,6 +69,11 @@ TEST(QcqpRandomStates, ExactSatisfiesKktOfTheFixedDurationSubproblemAndIsLocally
       worst_kkt = std::max(worst_kkt, residual(g_s, s[i], qp.s_lo, qp.s_hi) / scale);
       worst_kkt = std::max(worst_kkt, residual(g_p, p[i], qp.p_lo, qp.p_hi) / scale);
     }
+    // the search's two-lane evaluator (EvalAxisPair) against the scalar one (QcqpProblem::Value) and
+    // the cost on the full X (Objective), at the returned duration
+    QcqpProblem::ValueAtU at;
+    P.Value(u, std::exp(u), &at);
+    worst_value_gap = std::max(worst_value_gap, std::fabs(at.value - sum.cost) / std::max(1.0, sum.cost));
     // 1-D: no better value at nearby feasible durations
     for (double du : {-1e-5, 1e-5, -1e-3, 1e-3}) {
       const double v = u + du;
@@ -76,25 +83,102 @@ TEST(QcqpRandomStates, ExactSatisfiesKktOfTheFixedDurationSubproblemAndIsLocally
       worst_local = std::max(worst_local, (sum.cost - val.value) / std::max(1.0, sum.cost));
     }
   }
-  std::printf("measured KKT residual %.3g (relative), local improvement %.3g (relative)\n", worst_kkt, worst_local);
+  std::printf("measured KKT residual %.3g (relative), local improvement %.3g (relative), |V(u) - cost| %.3g\n",
+              worst_kkt, worst_local, worst_value_gap);
   // measured KKT 3.6e-15, local improvement 0 (rounding, with sigma_b = 100 sigma_s); 10x
   EXPECT_LT(worst_kkt, 4e-14);
   EXPECT_LT(worst_local, 3e-15);
 }
 
-// The best of a dense grid of 4001 durations, each with the exact per-dT QPs (an upper bound on
-// the global minimum).
-double DenseGridCost(const QcqpProblem& P) {
-  double best = INFINITY;
-  const int n = 4001;
-  for (int k = 0; k < n; ++k) {
-    const double u = P.u_min() + (P.u_max() - P.u_min()) * k / (n - 1);
-    QcqpProblem::ValueAtU v;
-    P.Value(u, std::exp(u), &v);
-    best = std::min(best, v.value);
+// Independent reference for the global optimum (an upper bound on it: every point it returns is
+// feasible). It shares nothing with the exact method's value function (Laurent coefficients,
+// EvalAxisValue, box_qp_2d.h): for each u of a dense grid the per-axis quadratic in (s, p) is recovered
+// from the analytic gradient of QcqpProblem::Objective (the cost on the full X, as SLSQP sees it;
+// the gradient is affine in (s, p), so differences of it give the Hessian exactly up to rounding),
+// each 2-variable box QP is solved by enumerating all 9 active sets (s and p each at its lower bound,
+// free, or at its upper bound) and keeping the best feasible stationary point, the s bounds at u are
+// rebuilt here from the Table V rule, and the value is Objective at the chosen X. The best grid cells
+// are then refined by golden-section search.
+class Reference {
+ public:
+  explicit Reference(const QcqpProblem& P) : P_(P) {}
+
+  double Cost(double u) const {
+    const double E = std::exp(u);
+    const double ch = 0.5 * (E + 1.0 / E), sh = 0.5 * (E - 1.0 / E);
+    const double dT = u / P_.omega();
+    double X0[6] = {0.0, 0.0, ch, sh, 0.0, 0.0}, g0[6], g1[6], g2[6];
+    P_.Objective(X0, g0);
+    double X1[6] = {1.0, 1.0, ch, sh, 0.0, 0.0};  // axes are separable: perturb both s at once
+    P_.Objective(X1, g1);
+    double X2[6] = {0.0, 0.0, ch, sh, 1.0, 1.0};
+    P_.Objective(X2, g2);
+    double X[6] = {0.0, 0.0, ch, sh, 0.0, 0.0};
+    for (int i = 0; i < 2; ++i) {
+      const QcqpProblem::Axis& a = P_.axis(i);
+      // the quadratic 1/2 z^T H z + q^T z in z = (s, p)
+      const double q_s = g0[i], q_p = g0[4 + i];
+      const double h_ss = g1[i] - q_s, h_sp = g1[4 + i] - q_p, h_pp = g2[4 + i] - q_p;
+      double lo = a.s_min, hi = a.s_max;
+      if (!P_.velocity_relaxed()) {
+        lo = std::max(lo, a.f + a.v_min * dT);  // Table V: s - f >= sdot_min dT
+        hi = std::min(hi, a.f + a.v_max * dT);
+        if (lo > hi) lo = hi = 0.5 * (lo + hi);
+      }
+      double best = INFINITY, bs = lo, bp = a.p_min;
+      for (int as = 0; as < 3; ++as) {
+        for (int ap = 0; ap < 3; ++ap) {
+          double zs, zp;
+          if (as != 1 && ap != 1) {
+            zs = as == 0 ? lo : hi, zp = ap == 0 ? a.p_min : a.p_max;
+          } else if (as != 1) {
+            zs = as == 0 ? lo : hi, zp = -(q_p + h_sp * zs) / h_pp;
+          } else if (ap != 1) {
+            zp = ap == 0 ? a.p_min : a.p_max, zs = -(q_s + h_sp * zp) / h_ss;
+          } else {
+            const double det = h_ss * h_pp - h_sp * h_sp;
+            zs = (h_sp * q_p - h_pp * q_s) / det, zp = (h_sp * q_s - h_ss * q_p) / det;
+          }
+          if (zs < lo || zs > hi || zp < a.p_min || zp > a.p_max) continue;
+          const double f = 0.5 * (h_ss * zs * zs + 2.0 * h_sp * zs * zp + h_pp * zp * zp) + q_s * zs + q_p * zp;
+          if (f < best) best = f, bs = zs, bp = zp;
+        }
+      }
+      X[i] = bs, X[4 + i] = bp;
+    }
+    return P_.Objective(X, nullptr);
   }
-  return best;
-}
+
+  double GlobalMin(int n) const {
+    const double a = P_.u_min(), b = P_.u_max();
+    if (b - a <= 1e-14) return Cost(a);
+    std::vector<double> c(n);
+    for (int k = 0; k < n; ++k) c[k] = Cost(a + (b - a) * k / (n - 1));
+    double best = *std::min_element(c.begin(), c.end());
+    // golden section in the cells around every grid-local minimum within 1e-6 of the best
+    for (int k = 0; k < n; ++k) {
+      const bool local = (k == 0 || c[k] <= c[k - 1]) && (k == n - 1 || c[k] <= c[k + 1]);
+      if (!local || c[k] > best + 1e-6 * std::max(1.0, std::fabs(best))) continue;
+      double lo = a + (b - a) * std::max(k - 1, 0) / (n - 1), hi = a + (b - a) * std::min(k + 1, n - 1) / (n - 1);
+      const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+      double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo), f1 = Cost(x1), f2 = Cost(x2);
+      for (int it = 0; it < 50; ++it) {
+        if (f1 < f2) {
+          hi = x2, x2 = x1, f2 = f1, x1 = hi - r * (hi - lo), f1 = Cost(x1);
+        } else {
+          lo = x1, x1 = x2, f1 = f2, x2 = lo + r * (hi - lo), f2 = Cost(x2);
+        }
+      }
+      best = std::min({best, f1, f2});
+    }
+    return best;
+  }
+
+ private:
+  const QcqpProblem& P_;
+};
+
+double ReferenceCost(const QcqpProblem& P) { return Reference(P).GlobalMin(1001); }
 
 void CompareWithSlsqpAndDenseGrid(bool warm, unsigned seed) {
   QcqpOptions eo, so;
@@ -122,7 +206,7 @@ void CompareWithSlsqpAndDenseGrid(bool warm, unsigned seed) {
     exact.Solve(st, &xe, &se);
     sqp.Solve(st, &xs, &ss);
     ASSERT_TRUE(se.usable);
-    const double dense = DenseGridCost(exact.problem());
+    const double dense = ReferenceCost(exact.problem());
     const double tol = 1e-9 * std::max(1.0, std::fabs(se.cost));
     double ref = dense;
     if (ss.usable) ref = std::min(ref, ss.cost); else ++sqp_unusable;
@@ -131,18 +215,18 @@ void CompareWithSlsqpAndDenseGrid(bool warm, unsigned seed) {
     if (ss.usable && ss.cost > se.cost + 1e-6 * std::max(1.0, se.cost)) ++sqp_worse;
     if (ss.usable && std::fabs(ss.cost - se.cost) <= 1e-6 * std::max(1.0, se.cost)) ++agree;
   }
-  std::printf("%s: exact worse than min(SLSQP, dense) %d, SLSQP worse by > 1e-6 %d, agree %d, SLSQP unusable %d "
+  std::printf("%s: exact worse than min(SLSQP, reference) %d, SLSQP worse by > 1e-6 %d, agree %d, SLSQP unusable %d "
               "of %d; max (exact - ref) / cost %.3g\n",
               warm ? "warm" : "cold", exact_worse, sqp_worse, agree, sqp_unusable, kNumStates, worst_excess);
   EXPECT_EQ(exact_worse, 0);
   EXPECT_GT(agree, kNumStates * 9 / 10);  // the two methods solve the same problem
 }
 
-TEST(QcqpRandomStates, ExactIsNeverWorseThanSlsqpOrADenseGridCold) { CompareWithSlsqpAndDenseGrid(false, 103); }
+TEST(QcqpRandomStates, ExactIsNeverWorseThanSlsqpOrAnIndependentReferenceCold) { CompareWithSlsqpAndDenseGrid(false, 103); }
 
-TEST(QcqpRandomStates, ExactIsNeverWorseThanSlsqpOrADenseGridWarm) { CompareWithSlsqpAndDenseGrid(true, 104); }
+TEST(QcqpRandomStates, ExactIsNeverWorseThanSlsqpOrAnIndependentReferenceWarm) { CompareWithSlsqpAndDenseGrid(true, 104); }
 
-TEST(QcqpRandomStates, WholeBodyPresetAndLinearizedFormAlsoMatchTheDenseGrid) {
+TEST(QcqpRandomStates, WholeBodyPresetAndLinearizedFormAlsoMatchTheIndependentReference) {
   for (int variant = 0; variant < 2; ++variant) {
     QcqpOptions o;
     if (variant == 0) o.weights = QcqpWeights::WholeBody();
@@ -153,7 +237,7 @@ TEST(QcqpRandomStates, WholeBodyPresetAndLinearizedFormAlsoMatchTheDenseGrid) {
       QcqpSolution x;
       QcqpSummary s;
       exact.Solve(st, &x, &s);
-      if (s.cost > DenseGridCost(exact.problem()) + 1e-9 * std::max(1.0, s.cost)) ++worse;
+      if (s.cost > ReferenceCost(exact.problem()) + 1e-9 * std::max(1.0, s.cost)) ++worse;
     }
     EXPECT_EQ(worse, 0) << "variant " << variant;
   }

@@ -88,13 +88,20 @@ struct QcqpOptions {
   // start from the previous solution of the same step (exact: refine its basin first; SLSQP: x0)
   bool warm_start = true;
 
-  // exact method: uniform grid in u = omega dT with at most this spacing (0.1 in u = 30 ms;
-  // 0.25 missed a minimum on 6 of 8000 random states once sigma_b = 100 sigma_s), at most this many
-  // points; Brent's search on dV/du stops at this width in u or after this many steps
-  double exact_grid_step = 0.1;
+  // exact method: uniform grid in u = omega dT with at most this spacing (0.5 in u = 150 ms), plus
+  // the kinks of V', geometric points after a degenerate start and cubic-model splits (exact_search.h);
+  // measured: no worse optimum (> 1e-9 relative) than a 4001-point dense grid on 6 x 10,000 seeded
+  // random states (pushes up to 1 and 2 m/s), nor than the independent reference of
+  // qcqp_random_states_test on 2 x 10,000 (the sign test alone missed 6 of 8000 at 0.25, and 8 of
+  // 10,000 even at 0.1 once the geometric start points were 4 instead of 6);
+  // at most this many points; Brent's search on dV/du stops at this width in u or after this many steps
+  double exact_grid_step = 0.5;
   int exact_max_grid_points = 64;
   double exact_u_tolerance = 1e-13;
   int exact_max_refine_iterations = 60;
+  // exact method: budget of evaluations of V per solve (grid, kinks, splits, refinement); must exceed
+  // exact_max_grid_points + 16 so that the grid always completes; reaching it gives kMaxIterations
+  int exact_max_evaluations = 256;
 
   // SLSQP (NLopt): evaluation and wall-time budget, tolerances
   int sqp_max_evaluations = 200;

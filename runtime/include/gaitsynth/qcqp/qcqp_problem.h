@@ -100,7 +100,7 @@ class QcqpProblem {
     int s_active[2] = {0, 0}, p_active[2] = {0, 0};
   };
   void Value(double u, double E, ValueAtU* out) const noexcept;
-  // The same V(u) and dV/du without the minimizers (the search's inner loop).
+  // The same V(u) and dV/du without the minimizers.
   double ValueAndSlope(double u, double E, double* dvalue) const noexcept;
 
   // The cost on the full X = [s_x, s_y, t_ch, t_sh, p_x, p_y] (any t_ch, t_sh; E = t_ch + t_sh),

@@ -39,11 +39,14 @@ struct QcqpSolution {
 
 enum class QcqpTermination {
   kConverged,       // optimum found (exact: global over dT; SLSQP: its tolerance met)
-  kMaxIterations,   // SLSQP evaluation budget hit; feasible point returned
+  kMaxIterations,   // evaluation budget hit (SLSQP: sqp_max_evaluations, exact: exact_max_evaluations);
+                    // the best feasible point found is returned
   kTimeLimit,       // SLSQP time budget hit; feasible point returned
   kSolverFailure,   // the solver failed or returned an infeasible point: fallback output
   kNonFiniteResult, // the solver returned NaN/Inf: fallback output
-  kInvalidState,    // NaN/Inf or absurd measured state, t_e < 0: fallback output
+  kInvalidState,    // NaN/Inf or absurd measured state, t_e < 0, contradictory step box: fallback output
+  kInvalidOptions,  // the options fail QcqpOptions::Validate (solver built with std::nothrow): fallback
+                    // output inside the sanitized bounds (QcqpSolver::safe_bounds())
 };
 
 enum class QcqpFallback {

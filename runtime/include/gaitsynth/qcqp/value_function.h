@@ -44,60 +44,140 @@ inline void FillAxisQp(const QcqpProblem::Axis& a, const AxisResiduals& r, BoxQp
                  a.sigma_b * r.d_b * r.d_b);
 }
 
-struct AxisValue {
-  double value, dvalue, dvalue_left, s, p;
-  int s_active, p_active;
+
+// Both axes at once: two-lane vectors (GCC/Clang vector extensions: SSE2 on x86-64, NEON on
+// AArch64), lane 0 = x, lane 1 = y, and a branch-free box QP (both edge candidates computed, the
+// right one selected), so the search's inner loop has no data-dependent branch to mispredict.
+using V2 = double __attribute__((vector_size(16)));
+
+template <class M>
+inline V2 Select(M mask, V2 a, V2 b) noexcept {
+  return reinterpret_cast<V2>((mask & reinterpret_cast<M>(a)) | (~mask & reinterpret_cast<M>(b)));
+}
+inline V2 Min2(V2 a, V2 b) noexcept { return Select(a < b, a, b); }
+inline V2 Max2(V2 a, V2 b) noexcept { return Select(a > b, a, b); }
+inline V2 Splat(double v) noexcept { return V2{v, v}; }
+
+// The data of QcqpProblem::Axis for both axes, lane-packed (ExactSearch and QcqpProblem::Value fill
+// it): the residuals of the cost are r = b p + d (+ a s) with b, d three-term polynomials in E
+// (coefficients of E^-1, 1, E), from eq. (4)-(5) with t_ch = (E + 1/E)/2, t_sh = (E - 1/E)/2.
+struct AxisPair {
+  V2 bc[3], dc[3], bcd[3], dcd[3], bb[3], db[3];
+  V2 a_c, a_b, s_ref, sigma_s, sigma_p, sigma_c, sigma_cdot, sigma_b;
+  V2 h_ss, inv_h_ss, s_min, s_max, p_min, p_max, f, v_min_u, v_max_u;
+  bool velocity_relaxed = false;
 };
 
-// The exact per-dT QP of one axis at u and the derivative of its value along u. At a kink (where
-// a swing-velocity bound meets a step bound, QcqpProblem::kink) dvalue is the derivative from the
-// right and dvalue_left the one from the left; elsewhere they are equal.
-inline void EvalAxisValue(const QcqpProblem::Axis& a, double omega, bool velocity_relaxed, double u, double E,
-                          double ch, double sh, AxisValue* out) noexcept {
-  AxisResiduals r;
-  MakeAxisResiduals(a, omega, E, ch, sh, &r);
-  BoxQp2d qp;
-  FillAxisQp(a, r, &qp);
-  // Table V swing-velocity limits at this dT, intersected with the step bounds
-  double lo = a.s_min, hi = a.s_max;
-  const double lo_v = a.f + a.v_min_u * u, hi_v = a.f + a.v_max_u * u;
-  if (!velocity_relaxed) {
-    lo = lo_v > lo ? lo_v : lo;
-    hi = hi_v < hi ? hi_v : hi;
-    if (lo > hi) lo = hi = 0.5 * (lo + hi);  // rounding at u = u_min
+inline void PackAxes(const QcqpProblem::Axis& x, const QcqpProblem::Axis& y, double omega, bool velocity_relaxed,
+                     AxisPair* out) noexcept {
+  const QcqpProblem::Axis* ax[2] = {&x, &y};
+  for (int i = 0; i < 2; ++i) {
+    const QcqpProblem::Axis& a = *ax[i];
+    const double pb = a.pb, c0 = a.c0, vw = a.vw;
+    // Eq. (5): c(T) - c_ref = (1 - pb t_ch) p + c0 t_ch + vw t_sh - c_ref_eff (+ a_c s)
+    const double bc[3] = {-0.5 * pb, 1.0, -0.5 * pb}, dc[3] = {0.5 * (c0 - vw), -a.c_ref_eff, 0.5 * (c0 + vw)};
+    // Eq. (5): cdot(T) - cdot_ref = -pb omega t_sh p + omega (c0 t_sh + vw t_ch) - cdot_ref
+    const double bcd[3] = {0.5 * pb * omega, 0.0, -0.5 * pb * omega};
+    const double dcd[3] = {0.5 * omega * (vw - c0), -a.cdot_ref, 0.5 * omega * (c0 + vw)};
+    // xi(T) = (xi_e - p) e^{omega dT} + p: (1 - pb E) p + (c0 + vw) E - b_ref_eff (+ a_b s)
+    const double bb[3] = {0.0, 1.0, -pb}, db[3] = {0.0, -a.b_ref_eff, c0 + vw};
+    for (int n = 0; n < 3; ++n) {
+      out->bc[n][i] = bc[n], out->dc[n][i] = dc[n], out->bcd[n][i] = bcd[n];
+      out->dcd[n][i] = dcd[n], out->bb[n][i] = bb[n], out->db[n][i] = db[n];
+    }
+    out->a_c[i] = a.a_c, out->a_b[i] = a.a_b, out->s_ref[i] = a.s_ref;
+    out->sigma_s[i] = a.sigma_s, out->sigma_p[i] = a.sigma_p, out->sigma_c[i] = a.sigma_c;
+    out->sigma_cdot[i] = a.sigma_cdot, out->sigma_b[i] = a.sigma_b;
+    out->h_ss[i] = a.h_ss, out->inv_h_ss[i] = a.inv_h_ss;
+    out->s_min[i] = a.s_min, out->s_max[i] = a.s_max, out->p_min[i] = a.p_min, out->p_max[i] = a.p_max;
+    out->f[i] = a.f, out->v_min_u[i] = a.v_min_u, out->v_max_u[i] = a.v_max_u;
   }
-  qp.s_lo = lo, qp.s_hi = hi;
-  qp.p_lo = a.p_min, qp.p_hi = a.p_max;  // Eq. (15)
-  BoxQp2dSolution z;
-  SolveBoxQp2d(qp, &z);
-  // envelope theorem: the partial derivative along u at the fixed minimizer ...
-  const double rc = a.a_c * z.s + r.b_c * z.p + r.d_c;
-  const double rcd = r.b_cd * z.p + r.d_cd;
-  const double rb = a.a_b * z.s + r.b_b * z.p + r.d_b;
-  double dv = a.sigma_c * rc * (r.db_c * z.p + r.dd_c) + a.sigma_cdot * rcd * (r.db_cd * z.p + r.dd_cd) +
-              a.sigma_b * rb * (r.db_b * z.p + r.dd_b);
-  double dv_left = dv;
+  out->velocity_relaxed = velocity_relaxed;
+}
+
+// V_x(u) + V_y(u) (the per-dT QPs of both axes, solved exactly), its right and left u-derivatives
+// (they differ only at a kink, where a swing-velocity bound meets a step bound, QcqpProblem::kink),
+// and the minimizers per lane. The value and the derivative are computed from the residuals at the
+// minimizer (as Objective does), not from the expanded quadratic, which loses digits to cancellation.
+struct PairValue {
+  double value, dvalue, dvalue_left;
+  V2 s, p, s_lo, s_hi;
+};
+
+inline void EvalAxisPair(const AxisPair& a, double u_scalar, double E_scalar, double Einv_scalar,
+                         PairValue* out) noexcept {
+  const V2 u = Splat(u_scalar), E = Splat(E_scalar), Ei = Splat(Einv_scalar);
+  // residual coefficients at this E and their u-derivatives (d/du E^n = n E^n)
+  const V2 b_c = a.bc[0] * Ei + a.bc[1] + a.bc[2] * E, db_c = a.bc[2] * E - a.bc[0] * Ei;
+  const V2 d_c = a.dc[0] * Ei + a.dc[1] + a.dc[2] * E, dd_c = a.dc[2] * E - a.dc[0] * Ei;
+  const V2 b_cd = a.bcd[0] * Ei + a.bcd[2] * E, db_cd = a.bcd[2] * E - a.bcd[0] * Ei;
+  const V2 d_cd = a.dcd[0] * Ei + a.dcd[1] + a.dcd[2] * E, dd_cd = a.dcd[2] * E - a.dcd[0] * Ei;
+  const V2 b_b = a.bb[1] + a.bb[2] * E, db_b = a.bb[2] * E;
+  const V2 d_b = a.db[1] + a.db[2] * E, dd_b = a.db[2] * E;
+  // the QP: sum of sigma [a b]^T [a b] over s - s_ref, p, c(T), cdot(T), r_b
+  const V2 sc = a.sigma_c, scd = a.sigma_cdot, sb = a.sigma_b;
+  const V2 h_ss = a.h_ss;
+  const V2 h_sp = sc * a.a_c * b_c + sb * a.a_b * b_b;
+  const V2 h_pp = a.sigma_p + sc * b_c * b_c + scd * b_cd * b_cd + sb * b_b * b_b;
+  const V2 q_s = -a.sigma_s * a.s_ref + sc * a.a_c * d_c + sb * a.a_b * d_b;
+  const V2 q_p = sc * b_c * d_c + scd * b_cd * d_cd + sb * b_b * d_b;
+  // Table V swing-velocity limits at this dT, intersected with the step bounds
+  V2 lo = a.s_min, hi = a.s_max;
+  const V2 lo_v = a.f + a.v_min_u * u, hi_v = a.f + a.v_max_u * u;
+  if (!a.velocity_relaxed) {
+    lo = Max2(lo, lo_v);
+    hi = Min2(hi, hi_v);
+    const V2 mid = 0.5 * (lo + hi);  // rounding at u = u_min
+    const auto empty = lo > hi;
+    lo = Select(empty, mid, lo);
+    hi = Select(empty, mid, hi);
+  }
+  // box QP (as box_qp_2d.h): unconstrained minimizer; candidate A on the s edge (s clamped, best p),
+  // B on the p edge; one division, 1/(det h_pp), gives 1/det and 1/h_pp
+  const V2 det = h_ss * h_pp - h_sp * h_sp;
+  const V2 r = Splat(1.0) / (det * h_pp);
+  const V2 inv_det = r * h_pp, inv_h_pp = r * det;
+  const V2 s0 = (h_sp * q_p - h_pp * q_s) * inv_det;
+  const V2 p0 = (h_sp * q_s - h_ss * q_p) * inv_det;
+  const V2 s_a = Min2(Max2(s0, lo), hi);
+  const V2 p_a = Min2(Max2(-(q_p + h_sp * s_a) * inv_h_pp, a.p_min), a.p_max);
+  const V2 p_b = Min2(Max2(p0, a.p_min), a.p_max);
+  const V2 s_b = Min2(Max2(-(q_s + h_sp * p_b) * a.inv_h_ss, lo), hi);
+  const V2 f_a = 0.5 * (h_ss * s_a * s_a + h_pp * p_a * p_a) + h_sp * s_a * p_a + q_s * s_a + q_p * p_a;
+  const V2 f_b = 0.5 * (h_ss * s_b * s_b + h_pp * p_b * p_b) + h_sp * s_b * p_b + q_s * s_b + q_p * p_b;
+  // only s violated (or none): A; only p violated: B; both: the better of the two edges
+  const auto s_out = (s0 < lo) | (s0 > hi);
+  const auto p_out = (p0 < a.p_min) | (p0 > a.p_max);
+  const auto use_b = p_out & (~s_out | (f_b < f_a));
+  const V2 s = Select(use_b, s_b, s_a), p = Select(use_b, p_b, p_a);
+  // value and envelope derivative (partial along u at the fixed minimizer) from the residuals
+  const V2 r_s = s - a.s_ref;
+  const V2 r_c = a.a_c * s + b_c * p + d_c, r_cd = b_cd * p + d_cd, r_b = a.a_b * s + b_b * p + d_b;
+  const V2 value = 0.5 * (a.sigma_s * r_s * r_s + a.sigma_p * p * p + sc * r_c * r_c + scd * r_cd * r_cd +
+                          sb * r_b * r_b);
+  V2 dv = sc * r_c * (db_c * p + dd_c) + scd * r_cd * (db_cd * p + dd_cd) + sb * r_b * (db_b * p + dd_b);
+  V2 dv_left = dv;
   // ... plus the multiplier times the motion of an active swing-velocity bound (when s_lo = s_hi
   // the sign of the gradient tells which bound holds s as u grows)
-  if (!velocity_relaxed && z.s_active != 0) {
-    const double g_s = qp.h_ss * z.s + qp.h_sp * z.p + qp.q_s;
-    const bool at_lo = lo == hi ? g_s > 0.0 : z.s_active < 0;
+  if (!a.velocity_relaxed) {
+    const V2 g_s = a.sigma_s * r_s + sc * a.a_c * r_c + sb * a.a_b * r_b;  // dF/ds
+    const auto at_lo_bound = s <= lo, at_hi_bound = s >= hi;
+    const V2 zero = Splat(0.0), m_lo = g_s * a.v_min_u, m_hi = g_s * a.v_max_u;
+    const auto fixed = lo == hi;
+    const auto at_lo = (fixed & (g_s > zero)) | (~fixed & at_lo_bound);
+    const auto at_hi = (at_lo_bound | at_hi_bound) & ~at_lo;
     constexpr double kKinkTol = 1e-12;
-    if (at_lo) {
-      if (lo_v > a.s_min) dv += g_s * a.v_min_u;
-      if (lo_v > a.s_min - kKinkTol) dv_left += g_s * a.v_min_u;
-    } else {
-      if (hi_v < a.s_max) dv += g_s * a.v_max_u;
-      if (hi_v < a.s_max + kKinkTol) dv_left += g_s * a.v_max_u;
-    }
+    dv += Select(at_lo & (lo_v > a.s_min), m_lo, zero) + Select(at_hi & (hi_v < a.s_max), m_hi, zero);
+    dv_left += Select(at_lo & (lo_v > a.s_min - kKinkTol), m_lo, zero) +
+               Select(at_hi & (hi_v < a.s_max + kKinkTol), m_hi, zero);
   }
-  out->value = z.value;
-  out->dvalue = dv;
-  out->dvalue_left = dv_left;
-  out->s = z.s;
-  out->p = z.p;
-  out->s_active = z.s_active;
-  out->p_active = z.p_active;
+  out->value = value[0] + value[1];
+  out->dvalue = dv[0] + dv[1];
+  out->dvalue_left = dv_left[0] + dv_left[1];
+  out->s = s;
+  out->p = p;
+  out->s_lo = lo;
+  out->s_hi = hi;
 }
 
 }  // namespace gaitsynth::qcqp
