@@ -1,5 +1,8 @@
 // KMP speed (issue 5): query of position + velocity, adaptation at fixed phases (new values), adaptation with a
-// desired point at a new phase, and the naive (N + L) rebuild beside them. N = 100 and 200 reference points.
+// desired point at a new phase, and the naive (N + L) rebuild beside them. Arguments: N = 100 and 200 reference
+// points, kernel length scale l = 100 (the trained model's) and 500 (the synthetic test model's); the feature
+// rank r (counter "rank") depends on l, not on N.
+//   build-*/bench/kmp_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -11,15 +14,24 @@
 namespace gaitsynth {
 namespace {
 
-const Kmp& ModelWithPoints(int n) {
-  static std::unique_ptr<Kmp> k100, k200;
-  std::unique_ptr<Kmp>& k = n == 100 ? k100 : k200;
+const Kmp& ModelWithPoints(const benchmark::State& state) {
+  static std::unique_ptr<Kmp> models[2][2];
+  const int n = static_cast<int>(state.range(0));
+  const int l = static_cast<int>(state.range(1));
+  std::unique_ptr<Kmp>& k = models[n == 100 ? 0 : 1][l == 100 ? 0 : 1];
   if (!k) {
     testing::SyntheticOptions o;
     o.points = n;
+    o.length_scale = l;
     k = std::make_unique<Kmp>(testing::MakeSyntheticModel(o));
   }
   return *k;
+}
+
+void Sizes(benchmark::internal::Benchmark* b) {
+  for (int l : {100, 500}) {
+    for (int n : {100, 200}) b->Args({n, l});
+  }
 }
 
 // Sec. V: start point (current foot state), via-point at mid-swing, end-point
@@ -31,7 +43,8 @@ std::vector<KmpDesiredPoint> SwingPoints(double start_phase) {
 }
 
 void BM_KmpQueryPositionVelocity(benchmark::State& state) {
-  const Kmp& kmp = ModelWithPoints(static_cast<int>(state.range(0)));
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
   KmpAdaptation w(kmp);
   const auto pts = SwingPoints(0.0);
   w.Adapt(pts.data(), 3);
@@ -45,10 +58,11 @@ void BM_KmpQueryPositionVelocity(benchmark::State& state) {
     benchmark::DoNotOptimize(v);
   }
 }
-BENCHMARK(BM_KmpQueryPositionVelocity)->Arg(100)->Arg(200);
+BENCHMARK(BM_KmpQueryPositionVelocity)->Apply(Sizes);
 
 void BM_KmpSetDesiredValuesAtFixedPhases(benchmark::State& state) {
-  const Kmp& kmp = ModelWithPoints(static_cast<int>(state.range(0)));
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
   KmpAdaptation w(kmp);
   const auto pts = SwingPoints(0.0);
   w.Adapt(pts.data(), 3);
@@ -62,10 +76,11 @@ void BM_KmpSetDesiredValuesAtFixedPhases(benchmark::State& state) {
     benchmark::DoNotOptimize(w.SetDesiredValues(means, covs));
   }
 }
-BENCHMARK(BM_KmpSetDesiredValuesAtFixedPhases)->Arg(100)->Arg(200);
+BENCHMARK(BM_KmpSetDesiredValuesAtFixedPhases)->Apply(Sizes);
 
 void BM_KmpSetDesiredPhasesNewStartPhase(benchmark::State& state) {
-  const Kmp& kmp = ModelWithPoints(static_cast<int>(state.range(0)));
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
   KmpAdaptation w(kmp);
   const auto pts = SwingPoints(0.0);
   w.Adapt(pts.data(), 3);
@@ -75,20 +90,22 @@ void BM_KmpSetDesiredPhasesNewStartPhase(benchmark::State& state) {
     benchmark::DoNotOptimize(w.SetDesiredPhases(phases, 3));
   }
 }
-BENCHMARK(BM_KmpSetDesiredPhasesNewStartPhase)->Arg(100)->Arg(200)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KmpSetDesiredPhasesNewStartPhase)->Apply(Sizes)->Unit(benchmark::kMicrosecond);
 
 void BM_KmpNaiveRebuildAndSolve(benchmark::State& state) {
-  const Kmp& kmp = ModelWithPoints(static_cast<int>(state.range(0)));
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
   const auto pts = SwingPoints(0.2);
   for (auto _ : state) {
     const KmpNaive naive(kmp, pts, false);  // build the (N + L) system, factorize, solve (mean only)
     benchmark::DoNotOptimize(naive.Mean(0.3));
   }
 }
-BENCHMARK(BM_KmpNaiveRebuildAndSolve)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KmpNaiveRebuildAndSolve)->Apply(Sizes)->Unit(benchmark::kMillisecond);
 
 void BM_KmpQueryCovariance(benchmark::State& state) {
-  const Kmp& kmp = ModelWithPoints(static_cast<int>(state.range(0)));
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
   KmpAdaptation w(kmp);
   const auto pts = SwingPoints(0.0);
   w.Adapt(pts.data(), 3);
@@ -101,7 +118,7 @@ void BM_KmpQueryCovariance(benchmark::State& state) {
     benchmark::DoNotOptimize(cov);
   }
 }
-BENCHMARK(BM_KmpQueryCovariance)->Arg(100)->Arg(200)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KmpQueryCovariance)->Apply(Sizes)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace gaitsynth

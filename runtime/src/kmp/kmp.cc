@@ -78,20 +78,6 @@ bool CholeskyInPlace(SmallMatrix* a, int n) noexcept {
   return true;
 }
 
-// Solves L L^T x = b in place with the factor of CholeskyInPlace.
-void CholeskySolveInPlace(const SmallMatrix& l, int n, double* b) noexcept {
-  for (int i = 0; i < n; ++i) {
-    double v = b[i];
-    for (int k = 0; k < i; ++k) v -= l(i, k) * b[k];
-    b[i] = v / l(i, i);
-  }
-  for (int i = n - 1; i >= 0; --i) {
-    double v = b[i];
-    for (int k = i + 1; k < n; ++k) v -= l(k, i) * b[k];
-    b[i] = v / l(i, i);
-  }
-}
-
 void ValidateReference(const KmpReference& r, const KmpHyperparameters& h) {
   const int d = r.output_dim;
   if (d != 3 && d != 6) throw Error("Kmp: reference.output_dim must be 3 or 6, got " + std::to_string(d));
@@ -172,23 +158,134 @@ Kmp::Kmp(const KmpReference& reference, const KmpHyperparameters& hyperparameter
   gauss_table_.resize(num_points_);
   for (int m = 0; m < num_points_; ++m) gauss_table_[m] = std::exp(-l_ * h_ * h_ * m * m);
 
-  // factorize K + lambda Sigma (eq. 18) and K + lambda_c Sigma (covariance) once
-  const Eigen::MatrixXd k = BuildKernelMatrix(phases_, l_, orders_);
-  Eigen::VectorXd u(n_);  // U of eq. (17)
-  for (int i = 0; i < num_points_; ++i) u.segment(output_dim_ * i, output_dim_) = mean_[i];
-  Eigen::LLT<Eigen::MatrixXd> llt_mean(AddBlockDiagonal(k, sigma_, hyper_.lambda_mean));
+  // pivoted Cholesky of K_2 (candidates i = orders n + o: point n, derivative order o), greedy on the residual
+  // variance relative to the prior variance (1 for k, 2 l for d2k/dadb), until all are below kPivotTolerance
+  const int dim = output_dim_;
+  const int orders = orders_;
+  const int m = orders * num_points_;
+  auto k2 = [&](int i, int j) {
+    return GaussianKernel(phases_[i / orders], phases_[j / orders], l_)(i % orders, j % orders);
+  };
+  Eigen::VectorXd residual(m), prior(m);
+  for (int i = 0; i < m; ++i) prior[i] = residual[i] = k2(i, i);
+  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(m, m);  // columns: Nystroem features of the candidates (temporary)
+  int r = 0;
+  while (r < m) {
+    int best = 0;
+    for (int i = 1; i < m; ++i) {
+      if (residual[i] / prior[i] > residual[best] / prior[best]) best = i;
+    }
+    if (!(residual[best] / prior[best] > kPivotTolerance)) break;
+    const double pivot = std::sqrt(residual[best]);
+    for (int i = 0; i < m; ++i) {
+      double v = k2(i, best);
+      for (int q = 0; q < r; ++q) v -= f(i, q) * f(best, q);
+      f(i, r) = v / pivot;
+    }
+    for (int i = 0; i < m; ++i) residual[i] -= f(i, r) * f(i, r);
+    residual[best] = 0.0;
+    pivot_point_.push_back(best / orders);
+    pivot_order_.push_back(best % orders);
+    ++r;
+  }
+  rank_ = r;
+  l_pivot_ = Eigen::MatrixXd::Zero(r, r);
+  for (int p = 0; p < r; ++p) {
+    const int i = orders * pivot_point_[p] + pivot_order_[p];
+    for (int q = 0; q <= p; ++q) l_pivot_(p, q) = f(i, q);
+  }
+
+  // feature-space normal equations: G' = sum_n Psi_n^T Sigma_n^-1 Psi_n, b' = sum_n Psi_n^T Sigma_n^-1 mu_n;
+  // P = I + G' / lambda (eq. 18 by the push-through identity), P_c = I + G' / lambda_c (covariance)
+  const int r3 = 3 * r;
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(r3, r3);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(r3);
+  std::vector<Eigen::MatrixXd> psi_t(num_points_, Eigen::MatrixXd::Zero(r3, dim));
+  std::vector<Eigen::MatrixXd> precision(num_points_);
+  for (int n = 0; n < num_points_; ++n) {
+    Eigen::LLT<Eigen::MatrixXd> llt(sigma_[n]);
+    if (llt.info() != Eigen::Success) {
+      throw Error("Kmp: reference.covariance[" + std::to_string(n) + "] is not positive definite");
+    }
+    precision[n] = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
+    for (int p = 0; p < r; ++p) {
+      for (int o = 0; o < orders; ++o) {
+        for (int c = 0; c < 3; ++c) psi_t[n](r * c + p, 3 * o + c) = f(orders * n + o, p);
+      }
+    }
+    const Eigen::MatrixXd sp = precision[n] * psi_t[n].transpose();  // D x 3r
+    gram.noalias() += psi_t[n] * sp;
+    b.noalias() += psi_t[n] * (precision[n] * mean_[n]);
+  }
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(r3, r3);
+  Eigen::LLT<Eigen::MatrixXd> llt_mean(identity + gram / hyper_.lambda_mean);
   if (llt_mean.info() != Eigen::Success) throw Error("Kmp: K + lambda_mean Sigma is not positive definite");
-  l_mean_ = llt_mean.matrixL();
-  z_mean_ = l_mean_.triangularView<Eigen::Lower>().solve(u);                   // L^-1 U
-  alpha_ = l_mean_.triangularView<Eigen::Lower>().transpose().solve(z_mean_);  // eq. (18): (K + lambda Sigma)^-1 U
-  Eigen::LLT<Eigen::MatrixXd> llt_cov(AddBlockDiagonal(k, sigma_, hyper_.lambda_covariance));
+  p_inv_ = llt_mean.solve(identity);
+  w0_ = llt_mean.solve(b / hyper_.lambda_mean);
+  Eigen::LLT<Eigen::MatrixXd> llt_cov(identity + gram / hyper_.lambda_covariance);
   if (llt_cov.info() != Eigen::Success) throw Error("Kmp: K + lambda_covariance Sigma is not positive definite");
-  l_cov_ = llt_cov.matrixL();
+  // packed by rows (only the covariance query reads it): (3r)(3r + 1)/2 values
+  l_cov_.resize(r3 * (r3 + 1) / 2);
+  for (int i = 0, k = 0; i < r3; ++i) {
+    for (int q = 0; q <= i; ++q) l_cov_[k++] = llt_cov.matrixLLT()(i, q);
+  }
+  c0_ = w0_;
+  ToPivotDual(c0_.data());
+  x0_ = Eigen::VectorXd::Zero(n_);
+  for (int p = 0; p < r; ++p) {
+    for (int c = 0; c < 3; ++c) x0_[dim * pivot_point_[p] + 3 * pivot_order_[p] + c] = c0_[r * c + p];
+  }
+  // eq. (18) at the reference points: (K + lambda Sigma) alpha = U, so alpha_n = (lambda Sigma_n)^-1 (mu_n - xi(s_n))
+  alpha_.resize(n_);
+  for (int n = 0; n < num_points_; ++n) {
+    alpha_.segment(dim * n, dim) = precision[n] * (mean_[n] - psi_t[n].transpose() * w0_) / hyper_.lambda_mean;
+  }
 }
 
 Kmp::Kmp(const KmpModel& model) : Kmp(model.reference, model.kmp) {}
 
 Kmp Kmp::Load(const std::string& path) { return Kmp(LoadKmpModel(path)); }
+
+void Kmp::Features(double s, Eigen::Ref<Eigen::MatrixXd> phi) const noexcept {
+  const int r = rank_;
+  // kappa_o(s)_p = d^o/ds^o d^{o_p}/dz^{o_p} k(s, z_p)
+  for (int p = 0; p < r; ++p) {
+    const GaussianKernelDerivatives g = GaussianKernel(s, phases_[pivot_point_[p]], l_);
+    for (int o = 0; o < orders_; ++o) phi(p, o) = g(o, pivot_order_[p]);
+  }
+  // phi_o = L_P^-1 kappa_o (forward substitution)
+  for (int o = 0; o < orders_; ++o) {
+    auto col = phi.col(o);
+    l_pivot_.triangularView<Eigen::Lower>().solveInPlace(col);
+  }
+}
+
+void Kmp::FeatureBlock(const Eigen::Ref<const Eigen::MatrixXd>& phi, Eigen::Ref<Eigen::MatrixXd> psi_t) const noexcept {
+  psi_t.setZero();
+  for (int p = 0; p < rank_; ++p) {
+    for (int o = 0; o < orders_; ++o) {
+      for (int c = 0; c < 3; ++c) psi_t(rank_ * c + p, 3 * o + c) = phi(p, o);
+    }
+  }
+}
+
+void Kmp::CovarianceForwardSolve(double* v) const noexcept {
+  // row i of the packed factor starts at i (i + 1) / 2: contiguous dot products
+  const int r3 = 3 * rank_;
+  for (int i = 0; i < r3; ++i) {
+    const double* row = l_cov_.data() + static_cast<std::ptrdiff_t>(i) * (i + 1) / 2;
+    const double dot = Eigen::Map<const Eigen::VectorXd>(row, i).dot(Eigen::Map<const Eigen::VectorXd>(v, i));
+    v[i] = (v[i] - dot) / row[i];
+  }
+}
+
+void Kmp::ToPivotDual(double* v) const noexcept {
+  // per axis c: u = L_P^-T u on the block of entries r c .. r c + r - 1
+  for (int c = 0; c < 3; ++c) {
+    Eigen::Map<Eigen::VectorXd> u(v + rank_ * c, rank_);
+    l_pivot_.triangularView<Eigen::Lower>().transpose().solveInPlace(u);
+  }
+}
 
 template <class F>
 void Kmp::VisitSupport(double s, F&& f) const noexcept {
@@ -234,76 +331,55 @@ void Kmp::VisitSupport(double s, F&& f) const noexcept {
   }
 }
 
+
 // ---------------------------------------------------------------------------------------------------------------
 // KmpAdaptation: the per-swing workspace.
 //
-// Block Cholesky of the extended system [[A, B], [B^T, C]] = [[L, 0], [V^T, L_S]] [[L^T, V], [0, L_S^T]] with
-// V = L^-1 B and L_S L_S^T = S = C - V^T V: the same operations the naive (N + L) factorization performs, so the
-// small Schur complement (a difference of two O(1) terms when the desired point is near data) keeps the naive
-// path's accuracy. (Forming S = C - B^T (A^-1 B) with an explicit inverse lost 5 digits on the test models.)
+// The reference posterior (features) conditioned on the desired points by block elimination, the same algebra as
+// the (N + L) factorization: the small Schur complement S = C_0(D-bar, D-bar) + lambda Sigma-bar is formed from the
+// posterior covariance itself, Psi_i P^-1 Psi_j^T (P^-1 explicit: its eigenvalues lie in (0, 1], no difference of
+// O(1) terms as in C - B^T A^-1 B), plus the exact Nystroem residual.
 
 KmpAdaptation::KmpAdaptation(const Kmp& kmp) : kmp_(&kmp) {
-  const int n = kmp.n_;
-  const int dl = kmp.output_dim_ * kKmpMaxDesiredPoints;
-  v_mean_ = Eigen::MatrixXd::Zero(n, dl);
-  w_mean_ = Eigen::MatrixXd::Zero(n, dl);
-  v_cov_ = Eigen::MatrixXd::Zero(n, dl);
+  const int r3 = 3 * kmp.rank_;
+  const int dim = kmp.output_dim_;
+  const int dl = dim * kKmpMaxDesiredPoints;
+  phi_ = Eigen::MatrixXd::Zero(kmp.rank_, kmp.orders_ * kKmpMaxDesiredPoints);
+  z_mean_ = Eigen::MatrixXd::Zero(r3, dl);
+  g_mean_ = Eigen::MatrixXd::Zero(r3, dl);
+  z_cov_ = Eigen::MatrixXd::Zero(r3, dl);
   s0_mean_ = SmallMatrix::Zero(dl, dl);
-  chol_mean_ = SmallMatrix::Zero(dl, dl);
   chol_cov_ = SmallMatrix::Zero(dl, dl);
   base_at_points_ = SmallVector::Zero(dl);
   y_ = SmallVector::Zero(dl);
-  x_ = kmp.alpha_;
-  x_scratch_ = kmp.alpha_;
-  product_ = Eigen::MatrixXd::Zero(n, kmp.output_dim_);
-  support_index_.assign(kmp.num_points_, 0);
-  support_k_.assign(kmp.num_points_, 0.0);
-  support_d_.assign(kmp.num_points_, 0.0);
+  c_ = kmp.c0_;
+  x_ = kmp.x0_;
+  x_scratch_ = kmp.x0_;
+  phi_s_ = Eigen::MatrixXd::Zero(kmp.rank_, kmp.orders_);
+  z_s_ = Eigen::MatrixXd::Zero(r3, dim);
   for (auto& c : covariances_) c.setIdentity();
 }
 
-int KmpAdaptation::CollectSupport(double s, int* lo, int* hi) noexcept {
-  int count = 0;
-  int mn = kmp_->num_points_, mx = -1;
-  kmp_->VisitSupport(s, [&](int n, double d, double k) {
-    support_index_[count] = n;
-    support_d_[count] = d;
-    support_k_[count] = k;
-    ++count;
-    mn = std::min(mn, n);
-    mx = std::max(mx, n);
-  });
-  *lo = mn;
-  *hi = mx;
-  return count;
-}
-
-void KmpAdaptation::ComputeV(double phase, const Eigen::MatrixXd& l, Eigen::Block<Eigen::MatrixXd, Eigen::Dynamic, Eigen::Dynamic, true> v) noexcept {
+Matrix6d KmpAdaptation::Residual(double a, const Eigen::Ref<const Eigen::MatrixXd>& phi_a, double b,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& phi_b) const noexcept {
   const Kmp& m = *kmp_;
-  const int dim = m.output_dim_;
-  const int orders = m.orders_;
-  // B(D n + 3q + c, 3r + c) = d^{q+r} k(s_n, phase) over the kernel's support
-  v.setZero();
-  int lo = 0, hi = 0;
-  const int count = CollectSupport(phase, &lo, &hi);
-  for (int i = 0; i < count; ++i) {
-    const int n = support_index_[i];
-    // a = s_n, b = phase: d_ab = -(phase - s_n)
-    const GaussianKernelDerivatives g = GaussianKernelFromValue(-support_d_[i], support_k_[i], m.l_);
-    for (int q = 0; q < orders; ++q) {
-      for (int r = 0; r < orders; ++r) {
-        for (int c = 0; c < 3; ++c) v(dim * n + 3 * q + c, 3 * r + c) = g(q, r);
-      }
+  const GaussianKernelDerivatives g = GaussianKernel(a, b, m.l_);
+  Matrix6d out = Matrix6d::Zero();
+  for (int o = 0; o < m.orders_; ++o) {
+    for (int q = 0; q < m.orders_; ++q) {
+      const double v = g(o, q) - phi_a.col(o).dot(phi_b.col(q));
+      for (int c = 0; c < 3; ++c) out(3 * o + c, 3 * q + c) = v;
     }
   }
-  if (count == 0) return;
-  // V = L^-1 B: B is zero above row D lo, so is V; forward substitution on the trailing block only
-  const int r0 = dim * lo;
-  const int rows = m.n_ - r0;
-  const auto l_trailing = l.bottomRightCorner(rows, rows).triangularView<Eigen::Lower>();
-  for (int c = 0; c < dim; ++c) {
-    auto col = v.col(c).tail(rows);
-    l_trailing.solveInPlace(col);
+  return out;
+}
+
+void KmpAdaptation::Scatter(const Eigen::VectorXd& c, Eigen::VectorXd* x) const noexcept {
+  const Kmp& m = *kmp_;
+  const int dim = m.output_dim_;
+  for (int p = 0; p < m.rank_; ++p) {
+    double* slot = x->data() + dim * m.pivot_point_[p] + 3 * m.pivot_order_[p];
+    slot[0] = c[p], slot[1] = c[m.rank_ + p], slot[2] = c[2 * m.rank_ + p];
   }
 }
 
@@ -315,43 +391,65 @@ KmpStatus KmpAdaptation::SetDesiredPhases(const double* phases, int count) noexc
   }
   const Kmp& m = *kmp_;
   const int dim = m.output_dim_;
+  const int orders = m.orders_;
   const int dl = dim * count;
-  const auto lt = m.l_mean_.triangularView<Eigen::Lower>().transpose();
-  // V = L^-1 B and W = A^-1 B = L^-T V, only for the column blocks whose phase changed
+  const int r = m.rank_;
+  const auto lpt = m.l_pivot_.triangularView<Eigen::Lower>().transpose();
+  // Psi_j, X_j = P^-1 Psi_j^T and G_j = (L_P^-T (x) I3)(Psi_j^T - X_j), only for the blocks whose phase changed.
+  // Psi_j^T is block sparse (axis c: rows r c .. r c + r - 1 only), so X_j is 3 products (3r x r)(r x orders).
   for (int j = 0; j < count; ++j) {
     if (v_valid_[j] && phases_[j] == phases[j]) continue;
-    ComputeV(phases[j], m.l_mean_, v_mean_.middleCols(dim * j, dim));
-    for (int c = dim * j; c < dim * (j + 1); ++c) {
-      w_mean_.col(c) = v_mean_.col(c);
-      auto col = w_mean_.col(c);
-      lt.solveInPlace(col);
+    auto phi = phi_.middleCols(orders * j, orders);
+    m.Features(phases[j], phi);
+    m.FeatureBlock(phi, z_s_);  // Psi_j^T
+    // (matrix-vector products and vector solves: the matrix forms would allocate Eigen's blocking workspace)
+    // one pass over each column of P^-1 for both derivative orders (the product is memory-bound)
+    for (int c = 0; c < 3; ++c) {
+      for (int o = 0; o < orders; ++o) z_mean_.col(dim * j + 3 * o + c).setZero();
+      for (int k = 0; k < r; ++k) {
+        const auto a = m.p_inv_.col(r * c + k);
+        for (int o = 0; o < orders; ++o) z_mean_.col(dim * j + 3 * o + c).noalias() += phi(k, o) * a;
+      }
+    }
+    auto g = g_mean_.middleCols(dim * j, dim);
+    g = z_s_ - z_mean_.middleCols(dim * j, dim);
+    for (int col = 0; col < dim; ++col) {
+      for (int c = 0; c < 3; ++c) {
+        auto block = g.col(col).segment(r * c, r);
+        lpt.solveInPlace(block);
+      }
     }
     phases_[j] = phases[j];
     v_valid_[j] = true;
     v_cov_valid_[j] = false;
   }
   count_ = count;
-  // S0 = k(D-bar, D-bar) - V^T V (the Schur complement without lambda Sigma-bar) and B^T alpha_0 = V^T L^-1 U
+  // S0 = C_0(D-bar, D-bar) = Z^T Z + residual, and xi_0(D-bar) = Psi_j w_0
   s0_mean_.setZero(dl, dl);
   base_at_points_.setZero(dl);
   for (int i = 0; i < count; ++i) {
-    for (int j = 0; j < count; ++j) {
-      s0_mean_.block(dim * i, dim * j, dim, dim) =
-          KernelBlock(phases_[i], phases_[j], m.l_, m.orders_).topLeftCorner(dim, dim);
-    }
-  }
-  for (int i = 0; i < dl; ++i) {
-    base_at_points_[i] = v_mean_.col(i).dot(m.z_mean_);
     for (int j = 0; j <= i; ++j) {
-      const double vv = v_mean_.col(i).dot(v_mean_.col(j));
-      s0_mean_(i, j) -= vv;
-      if (i != j) s0_mean_(j, i) = s0_mean_(i, j);
+      const Matrix6d res = Residual(phases_[i], phi_.middleCols(orders * i, orders), phases_[j],
+                                    phi_.middleCols(orders * j, orders));
+      // Psi_i X_j: row (o, c) of Psi_i is phi_{i,o} on the block of axis c
+      for (int a = 0; a < dim; ++a) {
+        const auto phi_ia = phi_.col(orders * i + a / 3);
+        for (int b = 0; b < dim; ++b) {
+          const double v = phi_ia.dot(z_mean_.col(dim * j + b).segment(r * (a % 3), r)) + res(a, b);
+          s0_mean_(dim * i + a, dim * j + b) = v;
+          s0_mean_(dim * j + b, dim * i + a) = v;
+        }
+      }
+    }
+    for (int a = 0; a < dim; ++a) {
+      base_at_points_[dim * i + a] = phi_.col(orders * i + a / 3).dot(m.w0_.segment(r * (a % 3), r));
     }
   }
   // un-adapted until the values arrive
   values_set_ = false;
   covariance_ready_ = false;
-  x_ = m.alpha_;
+  x_ = m.x0_;
+  c_ = m.c0_;
   y_.setZero(dl);
   return KmpStatus::kOk;
 }
@@ -369,33 +467,36 @@ KmpStatus KmpAdaptation::SetDesiredValues(const Vector6d* means, const Matrix6d*
     if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > kSymmetryTolerance * scale) {
       return KmpStatus::kNotPositiveDefinite;
     }
-    SmallMatrix c = cov;
-    if (!CholeskyInPlace(&c, dim)) return KmpStatus::kNotPositiveDefinite;
+    const bool spd = dim == 6 ? Eigen::LLT<Matrix6d>(covariances[j]).info() == Eigen::Success
+                              : Eigen::LLT<Eigen::Matrix3d>(covariances[j].topLeftCorner<3, 3>()).info() == Eigen::Success;
+    if (!spd) return KmpStatus::kNotPositiveDefinite;
   }
-  // S = S0 + lambda Sigma-bar, factorized
+  // S = S0 + lambda Sigma-bar, factorized (Eigen's unblocked LLT in fixed-capacity storage: no allocation)
   SmallMatrix sm = s0_mean_;
   for (int j = 0; j < count_; ++j) {
     sm.block(dim * j, dim * j, dim, dim) += m.hyper_.lambda_mean * covariances[j].topLeftCorner(dim, dim);
   }
-  if (!CholeskyInPlace(&sm, dl)) return KmpStatus::kNotPositiveDefinite;
-  // y = S^-1 (mu-bar - B^T alpha_0), x = alpha_0 - W y
+  const Eigen::LLT<SmallMatrix> llt(sm);
+  if (llt.info() != Eigen::Success || (dl > 0 && !std::isfinite(llt.matrixLLT()(dl - 1, dl - 1)))) {
+    return KmpStatus::kNotPositiveDefinite;
+  }
+  // y = S^-1 (mu-bar - xi_0(D-bar)), c = c_0 - G y
   SmallVector y(dl);
   for (int j = 0; j < count_; ++j) {
     y.segment(dim * j, dim) = means[j].head(dim) - base_at_points_.segment(dim * j, dim);
   }
-  CholeskySolveInPlace(sm, dl, y.data());
-  x_scratch_ = m.alpha_;
-  x_scratch_.noalias() -= w_mean_.leftCols(dl) * y;
+  llt.solveInPlace(y);
+  c_ = m.c0_;
+  c_.noalias() -= g_mean_.leftCols(dl) * y;
+  Scatter(c_, &x_scratch_);
   // commit
   x_.swap(x_scratch_);
   y_ = y;
-  chol_mean_ = sm;
   for (int j = 0; j < count_; ++j) covariances_[j] = covariances[j];
   values_set_ = true;
   covariance_ready_ = false;
   return KmpStatus::kOk;
 }
-
 KmpStatus KmpAdaptation::Adapt(const KmpDesiredPoint* points, int count) noexcept {
   if (count < 0 || count > kKmpMaxDesiredPoints) return KmpStatus::kTooManyPoints;
   double phases[kKmpMaxDesiredPoints];
@@ -415,7 +516,8 @@ void KmpAdaptation::Clear() noexcept {
   count_ = 0;
   values_set_ = false;
   covariance_ready_ = false;
-  x_ = kmp_->alpha_;
+  x_ = kmp_->x0_;
+  c_ = kmp_->c0_;
 }
 
 KmpStatus KmpAdaptation::QueryMean(double s, Vector6d* mean) const noexcept {
@@ -491,26 +593,30 @@ Vector6d KmpAdaptation::QueryMeanDirect(double s) const noexcept {
 KmpStatus KmpAdaptation::PrepareCovariance() noexcept {
   const Kmp& m = *kmp_;
   const int dim = m.output_dim_;
+  const int orders = m.orders_;
   const int count = values_set_ ? count_ : 0;
   const int dl = dim * count;
-  // V_c = L_c^-1 B for the covariance system, then L_Sc of S_c = C_c - V_c^T V_c
+  // Z_c = R_c^-1 Psi_j^T for the covariance system, then the factor of S_c = C_0c(D-bar, D-bar) + lambda_c Sigma-bar
   for (int j = 0; j < count; ++j) {
     if (v_cov_valid_[j]) continue;
-    ComputeV(phases_[j], m.l_cov_, v_cov_.middleCols(dim * j, dim));
+    m.FeatureBlock(phi_.middleCols(orders * j, orders), z_cov_.middleCols(dim * j, dim));
+    for (int c = dim * j; c < dim * (j + 1); ++c) m.CovarianceForwardSolve(z_cov_.col(c).data());
     v_cov_valid_[j] = true;
   }
   SmallMatrix sc(dl, dl);
   for (int i = 0; i < count; ++i) {
-    for (int j = 0; j < count; ++j) {
-      sc.block(dim * i, dim * j, dim, dim) = KernelBlock(phases_[i], phases_[j], m.l_, m.orders_).topLeftCorner(dim, dim);
+    for (int j = 0; j <= i; ++j) {
+      const Matrix6d res = Residual(phases_[i], phi_.middleCols(orders * i, orders), phases_[j],
+                                    phi_.middleCols(orders * j, orders));
+      for (int a = 0; a < dim; ++a) {
+        for (int b = 0; b < dim; ++b) {
+          const double v = z_cov_.col(dim * i + a).dot(z_cov_.col(dim * j + b)) + res(a, b);
+          sc(dim * i + a, dim * j + b) = v;
+          sc(dim * j + b, dim * i + a) = v;
+        }
+      }
     }
     sc.block(dim * i, dim * i, dim, dim) += m.hyper_.lambda_covariance * covariances_[i].topLeftCorner(dim, dim);
-  }
-  for (int i = 0; i < dl; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      sc(i, j) -= v_cov_.col(i).dot(v_cov_.col(j));
-      if (i != j) sc(j, i) = sc(i, j);
-    }
   }
   if (!CholeskyInPlace(&sc, dl)) return KmpStatus::kNotPositiveDefinite;
   chol_cov_ = sc;
@@ -534,39 +640,26 @@ KmpStatus KmpAdaptation::QueryCovariance(double s, Matrix6d* covariance) noexcep
   const int orders = m.orders_;
   const int count = values_set_ ? count_ : 0;
   const int dl = dim * count;
-  // z = L_c^-1 k(s, D)^T: zero above row D lo, forward substitution on the trailing block
-  int lo = 0, hi = 0;
-  const int ns = CollectSupport(s, &lo, &hi);
-  const int r0 = dim * lo;
-  const int rows = m.n_ - r0;
-  auto z = product_.bottomRows(rows);
-  z.setZero();
-  for (int t = 0; t < ns; ++t) {
-    const int n = support_index_[t];
-    const GaussianKernelDerivatives g = GaussianKernelFromValue(support_d_[t], support_k_[t], m.l_);
-    for (int r = 0; r < orders; ++r) {
-      for (int q = 0; q < orders; ++q) {
-        for (int c = 0; c < 3; ++c) product_(dim * n + 3 * q + c, 3 * r + c) = g(r, q);
-      }
+  // z = R_c^-1 Psi(s)^T: C_0c(s, s) = z^T z + residual (the posterior covariance given the reference points)
+  m.Features(s, phi_s_);
+  m.FeatureBlock(phi_s_, z_s_);
+  for (int c = 0; c < dim; ++c) m.CovarianceForwardSolve(z_s_.col(c).data());
+  Matrix6d c_ss = Residual(s, phi_s_, s, phi_s_);
+  for (int a = 0; a < dim; ++a) {
+    for (int b = 0; b <= a; ++b) {
+      c_ss(a, b) += z_s_.col(a).dot(z_s_.col(b));
+      c_ss(b, a) = c_ss(a, b);
     }
   }
-  const auto l_trailing = m.l_cov_.bottomRightCorner(rows, rows).triangularView<Eigen::Lower>();
-  for (int c = 0; c < dim; ++c) {
-    auto col = z.col(c);
-    l_trailing.solveInPlace(col);
-  }
+  // desired points: t = L_Sc^-1 C_0c(D-bar, s), quad = t^T t
   Matrix6d quad = Matrix6d::Zero();
-  for (int r = 0; r < dim; ++r) {
-    for (int c = 0; c <= r; ++c) quad(r, c) = quad(c, r) = z.col(r).dot(z.col(c));
-  }
-  // desired points: the last block row of the extended factor, t = L_Sc^-1 (k(D-bar, s) - V_c^T z)
   if (count > 0) {
     SmallMatrix t(dl, dim);
-    for (int col = 0; col < dl; ++col) {
-      for (int r = 0; r < dim; ++r) t(col, r) = -v_cov_.col(col).tail(rows).dot(z.col(r));
-    }
     for (int j = 0; j < count; ++j) {
-      t.block(dim * j, 0, dim, dim) += KernelBlock(phases_[j], s, m.l_, orders).topLeftCorner(dim, dim);
+      const Matrix6d res = Residual(phases_[j], phi_.middleCols(orders * j, orders), s, phi_s_);
+      for (int a = 0; a < dim; ++a) {
+        for (int b = 0; b < dim; ++b) t(dim * j + a, b) = z_cov_.col(dim * j + a).dot(z_s_.col(b)) + res(a, b);
+      }
     }
     for (int c = 0; c < dim; ++c) {
       for (int i = 0; i < dl; ++i) {
@@ -576,18 +669,17 @@ KmpStatus KmpAdaptation::QueryCovariance(double s, Matrix6d* covariance) noexcep
       }
     }
     for (int r = 0; r < dim; ++r) {
-      for (int c = 0; c < dim; ++c) quad(r, c) += t.col(r).dot(t.col(c));
+      for (int c = 0; c < dim; ++c) quad(r, c) = t.col(r).dot(t.col(c));
     }
   }
-  // (M / lambda_c)(k(s, s) - k~ (K~ + lambda_c Sigma~)^-1 k~^T), M = N + L (KMP paper, covariance prediction)
-  const Matrix6d kss = KernelBlock(s, s, m.l_, orders);
+  // (M / lambda_c)(C_0c(s, s) - C_0c(s, D-bar) S_c^-1 C_0c(D-bar, s)), M = N + L (KMP paper, covariance prediction)
   const double scale = static_cast<double>(m.num_points_ + count) / m.hyper_.lambda_covariance;
-  quad = 0.5 * (quad + quad.transpose()).eval();
+  Matrix6d cov = c_ss - quad;
+  cov = 0.5 * (cov + cov.transpose()).eval();
   covariance->setZero();
-  covariance->topLeftCorner(dim, dim) = scale * (kss.topLeftCorner(dim, dim) - quad.topLeftCorner(dim, dim));
+  covariance->topLeftCorner(dim, dim) = scale * cov.topLeftCorner(dim, dim);
   return status;
 }
-
 // ---------------------------------------------------------------------------------------------------------------
 // KmpNaive: the (N + L)-point system from scratch.
 

@@ -207,5 +207,74 @@ TEST(KmpAdaptation, RejectsBadInputAndKeepsPreviousState) {
   expect_unchanged();
 }
 
+
+// Issue 5: re-adapting with a desired point at a NEW phase (the foot's state at a re-plan, off the reference grid)
+// through the feature-space Schur complement, against the naive (N + L) rebuild, for the trained model's kernel
+// (l = 100) and the synthetic one (l = 500) at N = 200, position + velocity and position-only outputs. The
+// workspace is re-used across the phase changes (only the changed column block is recomputed).
+void ExpectNewPhaseReadaptationMatchesNaive(int points, double length_scale, int output_dim, double tolerance) {
+  SyntheticOptions o;
+  o.points = points;
+  o.length_scale = length_scale;
+  o.output_dim = output_dim;
+  const Kmp kmp(MakeSyntheticModel(o));
+  const Eigen::Vector3d hard = Eigen::Vector3d::Constant(1e-10);
+  // slot order of SwingTrajectory: end, start (the foot's state), via
+  std::vector<KmpDesiredPoint> pts = {MakeKmpDesiredPoint(1.0, {0.12, 0.0, 0.0}, {0, 0, 0}, hard, hard),
+                                      MakeKmpDesiredPoint(0.0, {-0.1, 0.0, 0.0}, {0, 0, 0}, hard, hard),
+                                      MakeKmpDesiredPoint(0.5, {0.0, 0.02, 0.07}, {0.3, 0, 0}, hard, hard)};
+  KmpAdaptation w(kmp);
+  ASSERT_EQ(w.Adapt(pts.data(), 3), KmpStatus::kOk);
+  double worst = 0.0, scale = 0.0;
+  for (double s_now : {0.1234567, 0.2718281, 0.4142135}) {
+    // the foot's current state on the current adaptation becomes the start point at s_now
+    Vector6d xi_now;
+    ASSERT_EQ(w.QueryMean(s_now, &xi_now), KmpStatus::kOk);
+    pts[1] = MakeKmpDesiredPoint(s_now, xi_now.head<3>(), xi_now.tail<3>(), hard, hard);
+    pts[0].mean(0) += 0.01;  // the landing moved
+    ASSERT_EQ(w.Adapt(pts.data(), 3), KmpStatus::kOk);
+    const KmpNaive naive(kmp, pts, false);
+    for (int i = 0; i <= 200; ++i) {
+      const double s = i / 200.0;
+      Vector6d xi;
+      ASSERT_EQ(w.QueryMean(s, &xi), KmpStatus::kOk);
+      const Vector6d ref = naive.Mean(s);
+      worst = std::max(worst, (xi - ref).head(output_dim).cwiseAbs().maxCoeff());
+      scale = std::max(scale, ref.head(output_dim).cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf("new-phase re-adaptation N=%d l=%g D=%d (rank %d): max |features - naive| %.3g (scale %.3g)\n", points,
+              length_scale, output_dim, kmp.rank(), worst, scale);
+  EXPECT_LT(worst, tolerance * scale);
+}
+
+TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildTrainedKernel) {
+  // measured 1.5e-8 relative (5.0e-9 m; the wider kernel makes both systems worse conditioned); ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(200, 100.0, 6, 1.5e-7);
+}
+
+TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildSyntheticKernel) {
+  // measured 2.4e-8 relative (7.7e-9 m); ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(200, 500.0, 6, 2.5e-7);
+}
+
+TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildPositionOnly) {
+  // measured 4.5e-11 relative (N = 100, l = 500, D = 3); ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(100, 500.0, 3, 5e-10);
+}
+
+TEST(KmpAdaptation, FeatureRankIsFarBelowTheReferenceSize) {
+  // the Gaussian's numerical rank depends on l, not N: doubling N adds few pivots
+  SyntheticOptions o;
+  o.length_scale = 100.0;
+  const Kmp k100(MakeSyntheticModel(o));
+  o.points = 200;
+  const Kmp k200(MakeSyntheticModel(o));
+  std::printf("rank at l = 100: N = 100 -> %d, N = 200 -> %d (of 2N candidates)\n", k100.rank(), k200.rank());
+  EXPECT_LT(k200.rank(), 2 * 200 / 5);
+  EXPECT_LT(k200.rank(), k100.rank() + k100.rank() / 2);
+  EXPECT_GT(k100.rank(), 10);
+}
+
 }  // namespace
 }  // namespace gaitsynth

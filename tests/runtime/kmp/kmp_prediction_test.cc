@@ -107,8 +107,9 @@ TEST(Kmp, VelocityOutputOfPositionOnlyModelIsDerivativeOfPosition) {
 }
 
 // Recurrence (uniform grid) and truncation against the plain sum of N exps. Two measures: the error relative to
-// the output, and relative to sum_n |k(s, s_n)| |alpha_n| (the rounding floor of any evaluation of eq. 18: the
-// weights alpha alternate in sign and cancel, so that two exact-to-rounding summations differ by eps times it).
+// the output, and relative to sum_n |k(s, s_n)| |x_n| with x the query's weights (the rounding floor of any
+// evaluation of eq. 18: the weights alternate in sign and cancel, so that two exact-to-rounding summations differ
+// by eps times it).
 void ExpectFastQueryMatchesDirect(const SyntheticOptions& o, const char* label, double output_tolerance) {
   const Kmp kmp(MakeSyntheticModel(o));
   EXPECT_EQ(kmp.uniform_grid(), o.uniform);
@@ -122,7 +123,7 @@ void ExpectFastQueryMatchesDirect(const SyntheticOptions& o, const char* label, 
     Vector6d floor = Vector6d::Zero();
     for (int n = 0; n < kmp.num_points(); ++n) {
       const GaussianKernelDerivatives g = GaussianKernel(s, kmp.phases()[n], o.length_scale);
-      const auto a = kmp.alpha().segment<6>(6 * n).cwiseAbs();
+      const auto a = w.weights().segment<6>(6 * n).cwiseAbs();  // the query's (pivot-dual) weights
       floor.head<3>() += std::abs(g.k) * a.head<3>() + std::abs(g.k_b) * a.tail<3>();
       floor.tail<3>() += std::abs(g.k_a) * a.head<3>() + std::abs(g.k_ab) * a.tail<3>();
     }

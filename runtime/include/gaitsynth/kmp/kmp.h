@@ -45,10 +45,22 @@ KmpDesiredPoint MakeKmpDesiredPoint(double phase, const Eigen::Vector3d& positio
                                     const Eigen::Vector3d& position_variance,
                                     const Eigen::Vector3d& velocity_variance);
 
-// The immutable KMP model (Pinocchio-style Model): built once from the GMR reference D_r and the hyperparameters,
-// it factorizes K + lambda Sigma (eq. 18) and K + lambda_c Sigma (covariance) once and keeps the Cholesky factors.
+// The immutable KMP model (Pinocchio-style Model): built once from the GMR reference D_r and the hyperparameters.
 // Construction validates and allocates and may throw Error; everything per tick lives in KmpAdaptation.
-// Memory: two dense (D N)^2 factors, 23 MB for N = 200, D = 6.
+//
+// Structure (issue 5: speed and memory). The kernel is a scalar Gaussian times a fixed output pattern,
+// K = K_2 (x) I3 with K_2 the (orders N)^2 matrix of k and its derivatives, and its numerical rank is small
+// (the Gaussian's spectrum decays like exp(-w^2 / 4 l)): a pivoted Cholesky of K_2 to the relative residual
+// kPivotTolerance keeps r pivots (point, derivative order), r = 58 (l = 100) / 114 (l = 500) at N = 100 and
+// 67 / 121 at N = 200, independent of N once the grid resolves the kernel. With Nystroem features
+// phi(s) = L_P^-1 kappa(s) (kappa = kernel against the pivots), K ~ Psi Psi^T, Psi = phi^T (x) I3, and eq. (18)
+// becomes ridge regression in R^{3r}: P = I + sum_n Psi_n^T (lambda Sigma_n)^-1 Psi_n, w_0 = P^-1 b_0. The query keeps
+// the dual form over the pivots, xi(s) = sum_p k(s, z_p) c_p with c = (L_P^-T (x) I3) w (exact in exact arithmetic
+// for kappa's span). Memory: P^-1 (3r)^2 and the packed factor of P_c (covariance, lambda_c), (3r)^2 / 2, instead
+// of two (D N)^2 factors.
+// Deviation: the kernel is replaced by its rank-r Nystroem approximation; the residual (< kPivotTolerance
+// relative on the reference points) is added back exactly in the desired-point blocks; the results agree with the
+// naive full rebuild to the tolerances measured in kmp_adaptation_test / kmp_prediction_test.
 class Kmp {
  public:
   Kmp(const KmpReference& reference, const KmpHyperparameters& hyperparameters);
@@ -63,8 +75,14 @@ class Kmp {
   bool uniform_grid() const noexcept { return uniform_; }
   // Kernel values below this are dropped from sums (relative error contribution measured in tests).
   static constexpr double kTruncation = 1e-18;
+  // Pivoted Cholesky of K_2 stops when every candidate's residual variance is below this fraction of its prior
+  // variance (measured effect on the mean: kmp_adaptation_test).
+  static constexpr double kPivotTolerance = 1e-16;
+  // Number r of pivots (the feature dimension per axis).
+  int rank() const noexcept { return rank_; }
 
-  // (K + lambda Sigma)^-1 U of eq. (18), for tests and tools.
+  // (K + lambda Sigma)^-1 U of eq. (18) on the reference points, for tests and tools (alpha_n = (lambda
+  // Sigma_n)^-1 (mu_n - xi(s_n)), from the feature-space solution).
   const Eigen::VectorXd& alpha() const noexcept { return alpha_; }
   const std::vector<Eigen::MatrixXd>& reference_covariance() const noexcept { return sigma_; }
   const std::vector<Eigen::VectorXd>& reference_mean() const noexcept { return mean_; }
@@ -77,6 +95,14 @@ class Kmp {
   // range). Uniform grid: 3 exps and a recurrence outward from the nearest point.
   template <class F>
   void VisitSupport(double s, F&& f) const noexcept;
+  // Features phi_o(s) = L_P^-1 kappa_o(s) for the derivative orders o < orders_ into the columns of phi (r x orders).
+  void Features(double s, Eigen::Ref<Eigen::MatrixXd> phi) const noexcept;
+  // Psi(s)^T (3r x D) from the features, axis-major: entry (r c + p, 3o + c) = phi_o(s)_p.
+  void FeatureBlock(const Eigen::Ref<const Eigen::MatrixXd>& phi, Eigen::Ref<Eigen::MatrixXd> psi_t) const noexcept;
+  // In place: v (3r) <- R_c^-1 v with the packed covariance factor.
+  void CovarianceForwardSolve(double* v) const noexcept;
+  // In place: v (3r) <- (L_P^-T (x) I3) v, feature weights to pivot-dual weights.
+  void ToPivotDual(double* v) const noexcept;
 
   int num_points_ = 0;
   int output_dim_ = 6;
@@ -91,30 +117,37 @@ class Kmp {
   double s0_ = 0.0, h_ = 0.0;
   std::vector<double> gauss_table_;  // exp(-l h^2 m^2), m = 0 .. N-1
   double support_radius_ = 0.0;
-  Eigen::VectorXd alpha_;     // (K + lambda Sigma)^-1 U
-  Eigen::VectorXd z_mean_;    // L^-1 U
-  Eigen::MatrixXd l_mean_;    // lower Cholesky factor L of K + lambda Sigma
-  Eigen::MatrixXd l_cov_;     // lower Cholesky factor of K + lambda_c Sigma
+  int rank_ = 0;                      // r
+  std::vector<int> pivot_point_;      // reference index n_p of pivot p
+  std::vector<int> pivot_order_;      // derivative order o_p of pivot p
+  Eigen::MatrixXd l_pivot_;           // r x r lower factor L_P of K_2 on the pivots
+  Eigen::MatrixXd p_inv_;             // 3r x 3r P^-1 (lambda_mean)
+  Eigen::VectorXd l_cov_;             // lower Cholesky factor of P_c (lambda_covariance), packed by rows
+  Eigen::VectorXd w0_;                // P^-1 b_0: un-adapted feature weights
+  Eigen::VectorXd c0_;                // (L_P^-T (x) I3) w_0: un-adapted pivot-dual weights (3r)
+  Eigen::VectorXd x0_;                // pivot-dual weights of w_0 scattered onto the D N reference slots
+  Eigen::VectorXd alpha_;             // (K + lambda Sigma)^-1 U
 };
 
 // The workspace (Pinocchio-style Data) of one swing: the desired points, the Schur complement over them and the
 // adapted weights. Built once per Kmp (allocates); every method below is noexcept, allocation-free, log-free.
 //
-// Adaptation (Sec. IV, D~ = D-bar u D): with A = K + lambda Sigma = L L^T (N points), B = k(D, D-bar),
-// C = k(D-bar, D-bar) + lambda Sigma-bar, the extended system [[A, B], [B^T, C]] is solved by the Schur complement
-// S = C - V^T V, V = L^-1 B, W = A^-1 B = L^-T V, instead of refactorizing the (N + L)-point system:
-//   y = S^-1 (mu-bar - B^T alpha_0),  x = alpha_0 - W y,  xi(s) = k(s, D) x + k(s, D-bar) y.
+// Adaptation (Sec. IV, D~ = D-bar u D) by conditioning the reference posterior on the L desired points: with
+// C_0(a, b) = k(a, b) - k(a, D) A^-1 k(D, b) the posterior covariance given D (A = K + lambda Sigma), in features
+// C_0(a, b) = Psi(a) P^-1 Psi(b)^T + [k(a, b) - Psi(a) Psi(b)^T] (the bracket: the Nystroem residual, exact),
+//   S = C_0(D-bar, D-bar) + lambda Sigma-bar,  y = S^-1 (mu-bar - xi_0(D-bar)),  xi(s) = xi_0(s) + C_0(s, D-bar) y,
+// which equals the (N + L)-point solution of eq. (18) (block elimination). In the query's pivot-dual form
+// xi(s) = kappa(s) (c_0 - G y) + k(s, D-bar) y with G_j = (L_P^-T (x) I3)(I - P^-1) Psi_j^T.
 class KmpAdaptation {
  public:
   explicit KmpAdaptation(const Kmp& kmp);
 
   // Sets the phases of L <= kKmpMaxDesiredPoints desired points (a): for the column blocks whose phase changed,
-  // V = L^-1 B (forward substitution from the kernel's support on) and W = L^-T V; then S0 = C - V^T V.
-  // Cost per changed point: D triangular solve pairs, O(D (D N)^2). Values are reset: until SetDesiredValues the
-  // model is un-adapted.
+  // the features Psi_j, X_j = P^-1 Psi_j^T and G_j: O(D r (3r)), independent of N; then
+  // S0 = C_0(D-bar, D-bar). Values are reset: until SetDesiredValues the model is un-adapted.
   // Phases outside [0, 1] are rejected (kPhaseOutOfRange), not clamped.
   KmpStatus SetDesiredPhases(const double* phases, int count) noexcept;
-  // New means and covariances at the phases set (b): a 6L solve and x = alpha_0 - W y. count = the phases set.
+  // New means and covariances at the phases set (b): a 6L solve and c = c_0 - G y (3r x 6L).
   KmpStatus SetDesiredValues(const Vector6d* means, const Matrix6d* covariances) noexcept;
   // (a) then (b).
   KmpStatus Adapt(const KmpDesiredPoint* points, int count) noexcept;
@@ -124,12 +157,15 @@ class KmpAdaptation {
   KmpStatus Query(double s, Eigen::Vector3d* position, Eigen::Vector3d* dp_ds) const noexcept;
   // Same as [p; dp/ds].
   KmpStatus QueryMean(double s, Vector6d* mean) const noexcept;
-  // Covariance of [p; dp/ds] (KMP paper): (M / lambda_c) (k(s,s) - k~ (K~ + lambda_c Sigma~)^-1 k~^T), M = N + L.
-  // O(D (D N)^2) (a forward substitution); not meant for every tick. output_dim 3: top-left block only.
+  // Covariance of [p; dp/ds] (KMP paper): (M / lambda_c) (k(s,s) - k~ (K~ + lambda_c Sigma~)^-1 k~^T), M = N + L,
+  // as (M / lambda_c)(C_0c(s, s) - C_0c(s, D-bar) S_c^-1 C_0c(D-bar, s)). O(D (3r)^2); not meant for every tick.
+  // output_dim 3: top-left block only.
   KmpStatus QueryCovariance(double s, Matrix6d* covariance) noexcept;
 
   // Slow reference for tests: no truncation, no recurrence, a std::exp per point.
   Vector6d QueryMeanDirect(double s) const noexcept;
+  // The query's weights on the D N reference slots (pivot-dual: zero off the pivots), for tests.
+  const Eigen::VectorXd& weights() const noexcept { return x_; }
 
   int num_desired_points() const noexcept { return count_; }
   bool values_set() const noexcept { return values_set_; }
@@ -140,11 +176,12 @@ class KmpAdaptation {
                                     6 * kKmpMaxDesiredPoints>;
   using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, 6 * kKmpMaxDesiredPoints, 1>;
 
-  // V = L^-1 B for one desired phase into the column block v (D columns), L the factor of a reference system.
-  void ComputeV(double phase, const Eigen::MatrixXd& l, Eigen::Block<Eigen::MatrixXd, Eigen::Dynamic, Eigen::Dynamic, true> v) noexcept;
   KmpStatus PrepareCovariance() noexcept;
-  // Fills support_* with the reference points in the kernel's support of s; [lo, hi] is their index range.
-  int CollectSupport(double s, int* lo, int* hi) noexcept;
+  // Nystroem residual block k(a, b) - Psi(a) Psi(b)^T (D x D) from the feature columns of a and b.
+  Matrix6d Residual(double a, const Eigen::Ref<const Eigen::MatrixXd>& phi_a, double b,
+                    const Eigen::Ref<const Eigen::MatrixXd>& phi_b) const noexcept;
+  // Scatters pivot-dual weights c (3r) into x (D N, zero off the pivots stays zero).
+  void Scatter(const Eigen::VectorXd& c, Eigen::VectorXd* x) const noexcept;
 
   const Kmp* kmp_;
   int count_ = 0;
@@ -154,20 +191,19 @@ class KmpAdaptation {
   bool v_valid_[kKmpMaxDesiredPoints] = {};
   bool v_cov_valid_[kKmpMaxDesiredPoints] = {};
   Matrix6d covariances_[kKmpMaxDesiredPoints];
-  Eigen::MatrixXd v_mean_;   // n x 6 L_max: V = L^-1 B
-  Eigen::MatrixXd w_mean_;   // n x 6 L_max: W = A^-1 B = L^-T V
-  Eigen::MatrixXd v_cov_;    // n x 6 L_max: L_c^-1 B (covariance system, computed on the first covariance query)
-  SmallMatrix s0_mean_;      // C - lambda Sigma-bar - V^T V
-  SmallMatrix chol_mean_;    // lower Cholesky factor of S = s0 + lambda Sigma-bar
+  Eigen::MatrixXd phi_;      // r x orders L_max: features of the desired phases
+  Eigen::MatrixXd z_mean_;   // 3r x 6 L_max: X_j = P^-1 Psi_j^T
+  Eigen::MatrixXd g_mean_;   // 3r x 6 L_max: G_j
+  Eigen::MatrixXd z_cov_;    // 3r x 6 L_max: R_c^-1 Psi_j^T (covariance, computed on the first covariance query)
+  SmallMatrix s0_mean_;      // C_0(D-bar, D-bar)
   SmallMatrix chol_cov_;     // lower Cholesky factor of S_c
-  SmallVector base_at_points_;  // B^T alpha_0: un-adapted mean at the desired phases
+  SmallVector base_at_points_;  // xi_0(D-bar): un-adapted mean at the desired phases
   SmallVector y_;
-  Eigen::VectorXd x_;        // adapted weights of the reference points
+  Eigen::VectorXd c_;        // pivot-dual weights (3r)
+  Eigen::VectorXd x_;        // query weights on the reference slots (D N)
   Eigen::VectorXd x_scratch_;
-  Eigen::MatrixXd product_;  // n x D: L_c^-1 k(s, D)^T (covariance query)
-  std::vector<int> support_index_;
-  std::vector<double> support_k_;
-  std::vector<double> support_d_;
+  Eigen::MatrixXd phi_s_;    // r x orders: features of a covariance query phase
+  Eigen::MatrixXd z_s_;      // 3r x D: Psi(s)^T scratch; R_c^-1 Psi(s)^T in the covariance query
 };
 
 // Naive reference path (for cross-checks and the benchmark): concatenate D-bar with D and solve the whole
