@@ -1,6 +1,7 @@
 // gaitsynth sim --scenario FILE [...]: LIP push-recovery simulation closed around the planner (issue 4).
 #include <sys/stat.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <cstdlib>
@@ -23,6 +24,7 @@ namespace {
 const char* kUsage =
     "usage: gaitsynth sim --scenario FILE [--config FILE] [--model FILE|synthetic] [--out DIR] [--json]\n"
     "                     [--push-scale K] [--max-push-scale] [--write-golden FILE] [--capturability]\n"
+    "                     [--faults nan,freeze,cop,jitter,time|all] [--fault-seed S] [--no-fault-policy]\n"
     "  Simulates the LIP (69 kg, Z_c = 0.89 m) under the scenario's pushes, closed around the planner at 500 Hz.\n"
     "  --config          planner configuration (default artifacts/config/comanplus.pbtxt, else built-in)\n"
     "  --model           swing KMP artifact (default artifacts/swing_kmp.pb if present, else 'synthetic')\n"
@@ -31,13 +33,21 @@ const char* kUsage =
     "  --push-scale K    multiplies every push force by K (default 1)\n"
     "  --max-push-scale  bisects for the largest recoverable scale (prints max_push_scale)\n"
     "  --write-golden F  records scenario, config, model sha256 and the trajectories (binary protobuf)\n"
-    "  --capturability   prints the capturability analysis of the scenario's pushes\n";
+    "  --capturability   prints the capturability analysis of the scenario's pushes\n"
+    "  --faults LIST     injects seeded sensor faults into the planner's input (sim/sensor_faults.h): 20 ms NaN\n"
+    "                    bursts and 50 ms freezes of the CoM at 0.5 Hz, 2 % CoP outliers + 0.5 % NaN CoP, tick\n"
+    "                    periods in [1, 4] ms, 0.5 % duplicated + 0.2 % backward time stamps\n"
+    "  --fault-seed S    seed of the injected faults (default 11)\n"
+    "  --no-fault-policy the planner rejects and holds bad inputs instead (SensorFaultOptions::enabled = false)\n";
 
 
 int RunSim(int argc, char** argv) {
   std::string scenario_path, config_path, model_arg, out_dir, golden_path;
   bool json = false, max_scale = false, show_capturability = false;
   double push_scale = 1.0;
+  std::string faults_arg;
+  double fault_seed = 11;
+  bool fault_policy = true;
   std::string command = "gaitsynth sim";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -67,6 +77,15 @@ int RunSim(int argc, char** argv) {
       golden_path = value();
     } else if (a == "--capturability") {
       show_capturability = true;
+    } else if (a == "--faults") {
+      faults_arg = value();
+    } else if (a == "--fault-seed") {
+      fault_seed = ParseDouble("--fault-seed", value());
+      if (!(fault_seed >= 0.0 && fault_seed <= 1e15 && fault_seed == std::floor(fault_seed))) {
+        throw Error("--fault-seed violates an integer in [0, 1e15]");
+      }
+    } else if (a == "--no-fault-policy") {
+      fault_policy = false;
     } else {
       std::fprintf(stderr, "gaitsynth sim: unknown option '%s'\n%s", a.c_str(), kUsage);
       return 2;
@@ -78,6 +97,10 @@ int RunSim(int argc, char** argv) {
     return 2;
   }
 
+  if (!golden_path.empty() && !faults_arg.empty()) {
+    throw Error("--write-golden violates no --faults (gaitsynth validate replays the run without sensor faults)");
+  }
+
   // inputs
   const sim::Scenario scenario = sim::LoadScenario(scenario_path);
   std::string config_text, config_origin;
@@ -85,7 +108,12 @@ int RunSim(int argc, char** argv) {
   const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(model_arg));
   const Kmp kmp(model.model);
   const planner::PlannerOptions options = sim::OptionsForScenario(config, scenario);
-  sim::Simulator simulator(options, options, kmp, model.model.conventions.swing_convention);
+  sim::SimulatorOptions sim_options;
+  if (!faults_arg.empty()) {
+    sim_options.faults = sim::SensorFaultModel::FromNames(faults_arg, static_cast<std::uint64_t>(fault_seed));
+  }
+  sim_options.planner_faults.enabled = fault_policy;
+  sim::Simulator simulator(options, options, kmp, model.model.conventions.swing_convention, sim_options);
   const auto pushes = sim::AnalyzePushes(scenario, simulator.capturability(), options.robot.mass);
   double joint_limit = 1e9;
   for (const auto& p : pushes) joint_limit = std::min(joint_limit, p.max_scale_joint);
@@ -145,6 +173,15 @@ int RunSim(int argc, char** argv) {
   }
   std::printf("recovered: %s (%s)\n", result.recovered ? "yes" : "no", result.recovery_note.c_str());
   std::printf("CoP clamped on %d ticks, %d inputs rejected\n", result.cop_clamped_ticks, result.rejected_ticks);
+  if (sim_options.faults.enabled() || result.fault_ticks > 0) {
+    const sim::InjectedFaults& f = result.injected;
+    std::printf("sensor faults injected: %ld NaN, %ld frozen, %ld CoP outlier, %ld CoP NaN ticks, %ld duplicated and "
+                "%ld backward stamps, periods [%.4f, %.4f] s\n",
+                f.nan_ticks, f.frozen_ticks, f.cop_outlier_ticks, f.cop_nan_ticks, f.duplicate_stamps,
+                f.backward_stamps, f.min_period_s, f.max_period_s);
+    std::printf("planner reported faults on %d ticks (%d degraded): %s\n", result.fault_ticks, result.degraded_ticks,
+                sim::FaultNamesJson(result.faults_seen).c_str());
+  }
   if (max_scale) {
     std::printf("max_push_scale = %.4f (capturability bound on the scale, joint: %.4f)\n", k_max, joint_limit);
   }

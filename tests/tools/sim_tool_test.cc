@@ -127,4 +127,32 @@ TEST(SimTool, SweepJsonHasMaxForcePerStrategyAndDirection) {
   EXPECT_NE(out.find("\"angle_deg\": 315.0"), std::string::npos) << out;
 }
 
+TEST(SimTool, SimWithInjectedSensorFaultsKeepsWalkingAndReportsThem) {
+  std::string out;
+  ASSERT_EQ(RunTool("sim --scenario artifacts/scenarios/sec5b1_non_periodic.pbtxt --model synthetic --faults all "
+                    "--fault-seed 3 --json", &out), 0);
+  EXPECT_NE(out.find("\"fall_time\": null"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"recovered\": true"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"non_finite_com\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"frozen_estimate\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"tick_jitter\""), std::string::npos) << out;
+  // an unknown fault name and a golden file of a faulted run are refused
+  EXPECT_EQ(RunTool("sim --scenario artifacts/scenarios/sec5b1_non_periodic.pbtxt --model synthetic --faults bogus",
+                    &out), 1);
+  EXPECT_EQ(RunTool("sim --scenario artifacts/scenarios/sec5b1_non_periodic.pbtxt --model synthetic --faults nan "
+                    "--write-golden " + TempPath("faulted.golden.pb"), &out), 1);
+}
+
+TEST(SimTool, SoakWalksWithPushesWithoutFalling) {
+  std::string out;
+  ASSERT_EQ(RunTool("soak --model synthetic --duration 120 --json", &out), 0) << out;
+  EXPECT_NE(out.find("\"fell\": false"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"unrecovered_pushes\": 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"ticks\": 60000"), std::string::npos) << out;
+  const auto pos = out.find("\"pushes\": ");
+  ASSERT_NE(pos, std::string::npos);
+  EXPECT_GE(std::atoi(out.c_str() + pos + 10), 14);  // one every 5-8 s after 3 s
+  EXPECT_EQ(RunTool("soak --model synthetic --fraction-max 2", &out), 1);
+}
+
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/lip/lip_model.h"
@@ -29,6 +30,29 @@ gaitsynth::SwingOptions ToSwingOptions(const planner::SwingOptions& s) {
 bool Finite(const Eigen::Vector2d& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
 bool Within(const Eigen::Vector2d& v, double limit) { return std::abs(v.x()) <= limit && std::abs(v.y()) <= limit; }
 
+const SensorFaultOptions& Validated(const SensorFaultOptions& faults) {
+  std::string error;
+  if (!faults.Validate(&error)) throw Error("SensorFaultOptions: " + error);
+  return faults;
+}
+
+// A solution the swing and the outputs can use: finite, with a positive duration.
+bool Usable(const qcqp::QcqpSolution& x) {
+  const double v[] = {x.s_x, x.s_y, x.t_ch, x.t_sh, x.p_x, x.p_y, x.T, x.delta_T};
+  for (double e : v) {
+    if (!std::isfinite(e)) return false;
+  }
+  return x.T > 0.0;
+}
+
+// LIP propagation of a world-frame CoM state with a CoP held over t (eq. 3).
+lip::LipState Propagate(const lip::LipState& x, const Eigen::Vector2d& p, double omega, double t) {
+  lip::LipState out;
+  out.x = lip::PropagateAxis(x.x, p.x(), omega, t);
+  out.y = lip::PropagateAxis(x.y, p.y(), omega, t);
+  return out;
+}
+
 // Tolerance of time comparisons against the tick clock (s).
 constexpr double kTimeEpsilon = 1e-9;
 
@@ -40,8 +64,54 @@ const char* ToString(PlannerStatus status) noexcept {
     case PlannerStatus::kRejectedNonFinite: return "rejected_non_finite";
     case PlannerStatus::kRejectedAbsurd: return "rejected_absurd";
     case PlannerStatus::kRejectedTime: return "rejected_time";
+    case PlannerStatus::kFaultCompensated: return "fault_compensated";
+    case PlannerStatus::kDegraded: return "degraded";
   }
   return "unknown";
+}
+
+const char* SensorFaultName(std::uint32_t bit) noexcept {
+  switch (bit) {
+    case kFaultNonFiniteCom: return "non_finite_com";
+    case kFaultImplausibleCom: return "implausible_com";
+    case kFaultFrozenEstimate: return "frozen_estimate";
+    case kFaultPredictionExpired: return "prediction_expired";
+    case kFaultNonFiniteCop: return "non_finite_cop";
+    case kFaultCopOutsidePolygon: return "cop_outside_polygon";
+    case kFaultTickJitter: return "tick_jitter";
+    case kFaultDuplicateTime: return "duplicate_time";
+    case kFaultTimeBackwards: return "time_backwards";
+    case kFaultTimeGap: return "time_gap";
+    case kFaultNonFiniteTime: return "non_finite_time";
+  }
+  return "";
+}
+
+bool SensorFaultOptions::Validate(std::string* error) const {
+  auto fail = [error](const char* field, double v, const char* rule) {
+    if (error != nullptr) {
+      char b[160];
+      std::snprintf(b, sizeof(b), "faults.%s = %g violates %s", field, v, rule);
+      *error = b;
+    }
+    return false;
+  };
+  if (!(max_prediction_s > 0.0 && max_prediction_s <= 10.0)) return fail("max_prediction_s", max_prediction_s, "in (0, 10]");
+  if (!(nominal_tick_s > 0.0 && nominal_tick_s <= 0.1)) return fail("nominal_tick_s", nominal_tick_s, "in (0, 0.1]");
+  if (!(tick_jitter_tolerance_s >= 0.0 && tick_jitter_tolerance_s <= 1.0)) {
+    return fail("tick_jitter_tolerance_s", tick_jitter_tolerance_s, "in [0, 1]");
+  }
+  if (!(freeze_repeat_tolerance >= 0.0 && freeze_repeat_tolerance <= 1e-3)) {
+    return fail("freeze_repeat_tolerance", freeze_repeat_tolerance, "in [0, 1e-3]");
+  }
+  if (!(freeze_position_threshold > 0.0 && freeze_position_threshold <= 1.0)) {
+    return fail("freeze_position_threshold", freeze_position_threshold, "in (0, 1]");
+  }
+  if (!(freeze_velocity_threshold > 0.0 && freeze_velocity_threshold <= 10.0)) {
+    return fail("freeze_velocity_threshold", freeze_velocity_threshold, "in (0, 10]");
+  }
+  if (!(cop_tolerance >= 0.0 && cop_tolerance <= 0.1)) return fail("cop_tolerance", cop_tolerance, "in [0, 0.1]");
+  return true;
 }
 
 const char* ToString(SwingState state) noexcept {
@@ -53,28 +123,31 @@ const char* ToString(SwingState state) noexcept {
   return "unknown";
 }
 
-Planner::Planner(const PlannerOptions& options, const Kmp& kmp, const SwingSafetyOptions& safety)
+Planner::Planner(const PlannerOptions& options, const Kmp& kmp, const SwingSafetyOptions& safety,
+                 const SensorFaultOptions& faults)
     : options_(Validated(options)),
       safety_(safety),
       omega_(lip::Omega(options.robot.g, options.robot.z_c)),
       plan_(options.gait, omega_),
       solver_(options.qcqp),
-      swing_(kmp, ToSwingOptions(options.swing)) {
+      swing_(kmp, ToSwingOptions(options.swing)),
+      faults_(Validated(faults)) {
   // the model's nominal swing start and end (its reference at the first and last phase)
   model_start_ = kmp.reference_mean().front().head<2>();
   model_end_ = kmp.reference_mean().back().head<2>();
   Reset(0.0);
 }
 
-Planner::Planner(const PlannerOptions& options, std::unique_ptr<Kmp> kmp, const SwingSafetyOptions& safety)
-    : Planner(options, *kmp, safety) {
+Planner::Planner(const PlannerOptions& options, std::unique_ptr<Kmp> kmp, const SwingSafetyOptions& safety,
+                 const SensorFaultOptions& faults)
+    : Planner(options, *kmp, safety, faults) {
   owned_kmp_ = std::move(kmp);
 }
 
 Planner::~Planner() = default;
 
 std::unique_ptr<Planner> Planner::Create(const PlannerOptions& options, const KmpModel& model,
-                                         const SwingSafetyOptions& safety) {
+                                         const SwingSafetyOptions& safety, const SensorFaultOptions& faults) {
   PlannerOptions o = options;
   const std::string& convention = model.conventions.swing_convention;
   if (convention.rfind("left", 0) == 0) {
@@ -85,7 +158,7 @@ std::unique_ptr<Planner> Planner::Create(const PlannerOptions& options, const Km
     throw Error("KmpModel: conventions.swing_convention = \"" + convention.substr(0, 40) +
                 "...\" violates starts with \"left\" or \"right\"");
   }
-  return std::unique_ptr<Planner>(new Planner(o, std::make_unique<Kmp>(model), safety));
+  return std::unique_ptr<Planner>(new Planner(o, std::make_unique<Kmp>(model), safety, faults));
 }
 
 ReferenceState Planner::ReferenceStateAt(double t) const noexcept { return plan_.StateAt(t - t0_); }
@@ -128,6 +201,17 @@ void Planner::Reset(double t0) noexcept {
   out_ = PlannerOutput();
   out_.swing_status = KmpStatus::kOk;
   FillOutput(t0, 0.0);
+  // sensor faults: the estimate starts on the reference state, the CoP on its reference
+  estimate_.x = {ref.com_position.x(), ref.com_velocity.x()};
+  estimate_.y = {ref.com_position.y(), ref.com_velocity.y()};
+  cop_applied_ = out_.cop_reference;
+  last_valid_t_ = t0;
+  have_sample_ = false;
+  repeats_ = 0;
+  frozen_ = false;
+  out_.com_position_used = ref.com_position;
+  out_.com_velocity_used = ref.com_velocity;
+  out_.cop_used = cop_applied_;
 }
 
 bool Planner::CheckInput(const PlannerInput& in, PlannerStatus* status) const noexcept {
@@ -149,11 +233,149 @@ bool Planner::CheckInput(const PlannerInput& in, PlannerStatus* status) const no
   return true;
 }
 
-void Planner::Tick(const PlannerInput& in, PlannerOutput* output) noexcept {
-  // a rejected input holds every previous reference
+bool Planner::FilterInput(const PlannerInput& in, PlannerInput* used, PlannerStatus* status) noexcept {
+  // the SensorFaultOptions policy, fault by fault (planner.h)
+  std::uint32_t bits = 0;
+  const LoopOptions& l = options_.planner;
+  // time stamps that cannot be used: rejected, the previous output held
+  if (!std::isfinite(in.t)) {
+    bits = kFaultNonFiniteTime;
+  } else if (in.t < t_last_ - kTimeEpsilon) {
+    bits = kFaultTimeBackwards;
+  } else if (in.t - t_last_ > l.max_tick_interval_s) {
+    bits = kFaultTimeGap;
+  }
+  out_.faults = bits;
+  if (bits != 0) {
+    *status = bits == kFaultNonFiniteTime ? PlannerStatus::kRejectedNonFinite : PlannerStatus::kRejectedTime;
+    return false;
+  }
+  // the actual period (reported when off nominal; every duration below uses it)
+  const double dt = std::max(in.t - t_last_, 0.0);
+  if (started_ && dt <= kTimeEpsilon) {
+    bits |= kFaultDuplicateTime;
+  } else if (started_ && std::abs(dt - faults_.nominal_tick_s) > faults_.tick_jitter_tolerance_s) {
+    bits |= kFaultTickJitter;
+  }
+
+  // LIP prediction (eq. 3) of the estimate used at the previous tick, with the CoP reference applied since
+  lip::LipState prediction = Propagate(estimate_, cop_applied_, omega_, dt);
+  // a run of repeated samples: its own prediction from the first occurrence advances on every tick of the run
+  if (repeats_ > 0) repeat_prediction_ = Propagate(repeat_prediction_, cop_applied_, omega_, dt);
+  bool predicted = false;
+  if (!Finite(in.com_position) || !Finite(in.com_velocity)) {
+    bits |= kFaultNonFiniteCom;
+    predicted = true;
+  } else if (!Within(in.com_position - d_, l.max_com_offset) || !Within(in.com_velocity, l.max_com_speed)) {
+    bits |= kFaultImplausibleCom;
+    predicted = true;
+  } else {
+    // frozen estimate: the same state again while time advances, compared with the LIP prediction from its first
+    // occurrence; consistent (e.g. at rest over the CoP) until that prediction moves beyond the thresholds
+    const double tol = faults_.freeze_repeat_tolerance;
+    const bool repeated = have_sample_ && (in.com_position - sample_c_).cwiseAbs().maxCoeff() <= tol &&
+                          (in.com_velocity - sample_cdot_).cwiseAbs().maxCoeff() <= tol;
+    if (!repeated) {
+      repeats_ = 0;
+      frozen_ = false;
+      sample_c_ = in.com_position;
+      sample_cdot_ = in.com_velocity;
+      sample_t_ = in.t;
+      have_sample_ = true;
+    } else if (dt > kTimeEpsilon) {
+      if (repeats_ == 0) {
+        lip::LipState first;
+        first.x = {sample_c_.x(), sample_cdot_.x()};
+        first.y = {sample_c_.y(), sample_cdot_.y()};
+        repeat_prediction_ = Propagate(first, cop_applied_, omega_, in.t - sample_t_);
+      }
+      ++repeats_;
+      const double dc = std::max(std::abs(repeat_prediction_.x.c - sample_c_.x()),
+                                 std::abs(repeat_prediction_.y.c - sample_c_.y()));
+      const double dv = std::max(std::abs(repeat_prediction_.x.cdot - sample_cdot_.x()),
+                                 std::abs(repeat_prediction_.y.cdot - sample_cdot_.y()));
+      if (!frozen_ && (dc > faults_.freeze_position_threshold || dv > faults_.freeze_velocity_threshold)) {
+        frozen_ = true;
+        last_valid_t_ = sample_t_;  // nothing newer was measured
+      }
+    }
+    if (frozen_) {
+      bits |= kFaultFrozenEstimate;
+      predicted = true;
+      prediction = repeat_prediction_;
+    }
+  }
+  if (!predicted) last_valid_t_ = in.t;
+  // a prediction older than max_prediction_s: degraded
+  const double age = predicted ? in.t - last_valid_t_ : 0.0;
+  if (age > faults_.max_prediction_s + kTimeEpsilon) bits |= kFaultPredictionExpired;
+  used->t = in.t;
+  if (predicted) {
+    used->com_position = Eigen::Vector2d(prediction.x.c, prediction.y.c);
+    used->com_velocity = Eigen::Vector2d(prediction.x.cdot, prediction.y.cdot);
+  } else {
+    used->com_position = in.com_position;
+    used->com_velocity = in.com_velocity;
+  }
+  estimate_.x = {used->com_position.x(), used->com_velocity.x()};
+  estimate_.y = {used->com_position.y(), used->com_velocity.y()};
+
+  // CoP: non-finite -> the reference applied; outside the support foot's box (Table V, mirrored for the right
+  // foot) -> clamped onto it
+  Eigen::Vector2d p = in.cop;
+  if (!Finite(p)) {
+    bits |= kFaultNonFiniteCop;
+    p = cop_applied_;
+  }
+  const qcqp::QcqpOptions& q = options_.qcqp;
+  const bool mirror = plan_.SupportLegOf(step_) == SupportLeg::kRight && q.mirror_p_y_for_right_support;
+  const double py_lo = mirror ? -q.p_y_max : q.p_y_min, py_hi = mirror ? -q.p_y_min : q.p_y_max;
+  const Eigen::Vector2d local = p - d_;
+  const double ct = faults_.cop_tolerance;
+  if (local.x() < q.p_x_min - ct || local.x() > q.p_x_max + ct || local.y() < py_lo - ct || local.y() > py_hi + ct) {
+    bits |= kFaultCopOutsidePolygon;
+    p = d_ + Eigen::Vector2d(std::clamp(local.x(), q.p_x_min, q.p_x_max), std::clamp(local.y(), py_lo, py_hi));
+  }
+  used->cop = p;
+
+  out_.faults = bits;
+  out_.com_predicted = predicted;
+  out_.prediction_age_s = age;
+  out_.max_prediction_age_s = std::max(out_.max_prediction_age_s, age);
+  out_.com_position_used = used->com_position;
+  out_.com_velocity_used = used->com_velocity;
+  out_.cop_used = used->cop;
+  *status = bits == 0 ? PlannerStatus::kOk
+                      : (bits & kFaultPredictionExpired) ? PlannerStatus::kDegraded : PlannerStatus::kFaultCompensated;
+  return true;
+}
+
+void Planner::CountFaults() noexcept {
+  const std::uint32_t bits = out_.faults;
+  out_.faults_seen |= bits;
+  if (bits != 0) ++out_.num_faulted_ticks;
+  for (int i = 0; i < kNumSensorFaults; ++i) out_.fault_ticks[i] += (bits >> i) & 1u;
+  if (out_.status == PlannerStatus::kDegraded) ++out_.num_degraded_ticks;
+}
+
+void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
+  // the sensor-fault policy (SensorFaultOptions) or, without it, reject-and-hold of any bad input
   PlannerStatus status;
-  if (!CheckInput(in, &status)) {
+  PlannerInput filtered;
+  const bool accepted = faults_.enabled ? FilterInput(raw, &filtered, &status) : CheckInput(raw, &status);
+  if (!faults_.enabled) {
+    out_.faults = 0;
+    if (accepted) {
+      out_.com_position_used = raw.com_position;
+      out_.com_velocity_used = raw.com_velocity;
+      out_.cop_used = raw.cop;
+    }
+  }
+  const PlannerInput& in = faults_.enabled ? filtered : raw;
+  // a rejected input holds every previous reference
+  if (!accepted) {
     out_.status = status;
+    CountFaults();
     out_.input_rejected = true;
     out_.solved = false;
     out_.step_switched = false;
@@ -163,7 +385,8 @@ void Planner::Tick(const PlannerInput& in, PlannerOutput* output) noexcept {
     *output = out_;
     return;
   }
-  out_.status = PlannerStatus::kOk;
+  out_.status = status;
+  CountFaults();
   out_.input_rejected = false;
   out_.solved = false;
   out_.step_switched = false;
@@ -196,6 +419,7 @@ void Planner::Tick(const PlannerInput& in, PlannerOutput* output) noexcept {
 
   UpdateSwing(t_e);
   FillOutput(in.t, t_e);
+  cop_applied_ = out_.cop_reference;  // what the controller applies until the next tick
   *output = out_;
 }
 
@@ -318,7 +542,10 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
     s.swing_x = s_planned.x();
     s.swing_y = s_planned.y();
   }
+  // any status of the solver is acceptable; an unusable solution (non-finite, T <= 0) keeps the previous one
+  const qcqp::QcqpSolution previous = solution_;
   solver_.Solve(s, &solution_, &out_.qcqp_summary);
+  if (!Usable(solution_)) solution_ = previous;
   state_at_solve_.x = {s.c_x, s.cdot_x};
   state_at_solve_.y = {s.c_y, s.cdot_y};
   t_e_at_solve_ = t_e;

@@ -120,7 +120,9 @@ Simulator::Simulator(const planner::PlannerOptions& options, const planner::Plan
   if (!(sim_options_.tick > 0.0 && sim_options_.tick <= 0.05)) {
     throw Error("sim.tick = " + Num(sim_options_.tick) + " violates in (0, 0.05]");
   }
-  planner_ = std::make_unique<planner::Planner>(options_, kmp_);
+  sim_options_.faults.Validate();
+  planner_ = std::make_unique<planner::Planner>(options_, kmp_, planner::SwingSafetyOptions(),
+                                                sim_options_.planner_faults);
   omega_ = lip::Omega(options_.robot.g, options_.robot.z_c);  // Eq. (1)
 }
 
@@ -158,8 +160,15 @@ SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, boo
   if (record) r.samples.reserve(n_ticks);
   PlannerOutput out, prev;
   bool have_prev = false;
-  for (long k = 0; k < n_ticks; ++k) {
-    const double t = k * dt;
+  // sensor faults (off by default): with jitter the ticks have drawn periods h and run to the same end time
+  SensorFaultInjector injector(sim_options_.faults);
+  const bool inject = sim_options_.faults.enabled(), jitter = sim_options_.faults.jitter();
+  const double t_end = (n_ticks - 1) * dt + 1e-9;
+  double t_next = 0.0;
+  for (long k = 0; jitter ? t_next <= t_end : k < n_ticks; ++k) {
+    const double t = jitter ? t_next : k * dt;
+    const double h = injector.NextPeriod(dt);
+    t_next = t + h;
     // measurement (the CoP measured is the one applied over the previous tick)
     const Measurement truth{{x.x.c, x.y.c}, {x.x.cdot, x.y.cdot}, applied};
     history[k % (delay_ticks + 1)] = truth;
@@ -169,11 +178,15 @@ SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, boo
     if (sc.sensors.cop_std > 0) m.p += sc.sensors.cop_std * Eigen::Vector2d(noise(), noise());
     PlannerInput in;
     in.t = t;
+    if (inject) injector.Apply(t, h, &m.c, &m.cdot, &m.p, &in.t);
     in.com_position = m.c;
     in.com_velocity = m.cdot;
     in.cop = m.p;
     planner_->Tick(in, &out);
-    if (out.status != planner::PlannerStatus::kOk) ++r.rejected_ticks;
+    if (out.input_rejected) ++r.rejected_ticks;
+    if (out.faults != 0) ++r.fault_ticks;
+    if (out.status == planner::PlannerStatus::kDegraded) ++r.degraded_ticks;
+    r.faults_seen |= out.faults;
 
     // touchdown: the swing foot lands where the planner planned it on the previous tick
     if (out.step_switched && have_prev) {
@@ -280,16 +293,16 @@ SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, boo
       break;
     }
 
-    // exact propagation over [t, t + dt): CoP held, force piecewise constant, split at push onsets and ends
+    // exact propagation over [t, t + h): CoP held, force piecewise constant, split at push onsets and ends
     double cuts[2 + 16];
     int n_cuts = 0;
     cuts[n_cuts++] = t;
     for (const Push& p : sc.pushes) {
       for (double e : {p.onset, p.onset + p.duration}) {
-        if (e > t && e < t + dt && n_cuts < 17) cuts[n_cuts++] = e;
+        if (e > t && e < t + h && n_cuts < 17) cuts[n_cuts++] = e;
       }
     }
-    cuts[n_cuts++] = t + dt;
+    cuts[n_cuts++] = t + h;
     std::sort(cuts, cuts + n_cuts);
     lip::LipSegment segs[17];
     int n_segs = 0;
@@ -303,6 +316,7 @@ SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, boo
     prev = out;
     have_prev = true;
   }
+  r.injected = injector.injected();
   return r;
 }
 
@@ -403,6 +417,14 @@ std::string StepTable(const SimResult& r) {
   return os.str();
 }
 
+std::string FaultNamesJson(std::uint32_t bits) {
+  std::string s = "[";
+  for (int i = 0; i < planner::kNumSensorFaults; ++i) {
+    if (bits & (1u << i)) s += std::string(s.size() > 1 ? ", " : "") + "\"" + planner::SensorFaultName(1u << i) + "\"";
+  }
+  return s + "]";
+}
+
 std::string SummaryJson(const SimResult& r) {
   std::ostringstream os;
   os << "{\"scenario\": " << JsonQuote(r.scenario) << ", \"push_scale\": " << Num(r.push_scale)
@@ -413,7 +435,9 @@ std::string SummaryJson(const SimResult& r) {
      << ", \"last_push_step\": " << (r.last_push_step >= 0 ? std::to_string(r.last_push_step + 1) : "null")
      << ", \"recovery_note\": " << JsonQuote(r.recovery_note) << ", \"max_footstep_error\": " << Num(r.max_footstep_error)
      << ", \"cop_clamped_ticks\": " << r.cop_clamped_ticks << ", \"rejected_ticks\": " << r.rejected_ticks
-     << ", \"end_time\": " << Num(r.end_time) << ", \"steps\": [";
+     << ", \"fault_ticks\": " << r.fault_ticks << ", \"degraded_ticks\": " << r.degraded_ticks
+     << ", \"faults_seen\": " << FaultNamesJson(r.faults_seen) << ", \"end_time\": " << Num(r.end_time)
+     << ", \"steps\": [";
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
     const SimStep& s = r.steps[i];
     os << (i ? ", " : "") << "{\"index\": " << s.index + 1 << ", \"support\": \""

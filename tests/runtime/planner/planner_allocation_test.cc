@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <vector>
@@ -64,7 +65,52 @@ TEST(PlannerAllocation, TickAllocatesNothingThroughSolvesReplansAndRejections) {
     planner.Reset(0.0);
   });
   EXPECT_EQ(m, 0);
+  // with the sensor-fault policy a NaN CoM is predicted (the stamp repeats: no time advance)
+  EXPECT_EQ(out.status, PlannerStatus::kFaultCompensated);
+  EXPECT_TRUE(out.faults & kFaultNonFiniteCom);
+  // a NaN stamp is rejected
+  bad.t = std::nan("");
+  const long r = AllocationsDuring([&] {
+    for (int k = 0; k < 1000; ++k) planner.Tick(bad, &out);
+  });
+  EXPECT_EQ(r, 0);
   EXPECT_EQ(out.status, PlannerStatus::kRejectedNonFinite);
+}
+
+TEST(PlannerAllocation, TickAllocatesNothingOnTheSensorFaultPaths) {
+  Planner planner(PlannerOptions(), testing::SyntheticKmp());
+  // every fault path: NaN and implausible CoM (prediction, then degraded), a frozen estimate, CoP outside the
+  // foot and NaN, jittered periods, duplicated, backward, gapped and NaN stamps
+  Eigen::Vector2d c0, v0;
+  double last_stamp = 0.0;
+  const double nan = std::nan("");
+  // std::function built here: its captures exceed the small-object buffer (a heap allocation outside the count)
+  const testing::FaultLoop::Corrupt corrupt = [&](long k, PlannerInput* in) {
+    const long j = k % 700;
+    if (j >= 100 && j < 250) in->com_position.x() = nan;          // 0.3 s: degraded after 0.2 s
+    if (j >= 250 && j < 260) in->com_velocity.y() += 50.0;        // implausible
+    if (j == 300) c0 = in->com_position, v0 = in->com_velocity;
+    if (j > 300 && j < 340) in->com_position = c0, in->com_velocity = v0;  // frozen
+    if (j % 5 == 1) in->cop.x() += 0.4;
+    if (j % 11 == 2) in->cop.y() = nan;
+    if (j == 400) in->t -= 0.004;  // backwards
+    if (j == 450) in->t = last_stamp;  // duplicate
+    if (j == 500) in->t += 1.0;    // gap
+    if (j == 550) in->t = nan;
+    if (std::isfinite(in->t) && in->t >= last_stamp && in->t < last_stamp + 0.5) last_stamp = in->t;
+  };
+  const testing::FaultLoop::Period period = [](long k) { return 0.001 + 0.003 * ((k * 7919) % 1000) / 1000.0; };
+  testing::FaultLoop warm(&planner);
+  warm.Run(1400, corrupt, nullptr, period);
+  planner.Reset(0.0);
+  testing::FaultLoop counted(&planner);
+  const long n = AllocationsDuring([&] { counted.Run(4200, corrupt, nullptr, period); });
+  EXPECT_EQ(n, 0);
+  const PlannerOutput& o = planner.last_output();
+  const std::uint32_t all = (1u << kNumSensorFaults) - 1;
+  EXPECT_EQ(o.faults_seen, all);  // every path was taken
+  EXPECT_GT(o.num_degraded_ticks, 0);
+  EXPECT_GE(o.step_index, 8);
 }
 
 }  // namespace

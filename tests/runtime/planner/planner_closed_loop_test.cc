@@ -230,8 +230,16 @@ TEST(PlannerClosedLoop, SwingHasNoJumpAtReplans) {
   EXPECT_LT(worst_dv_replan, worst_dv_smooth);
 }
 
-TEST(PlannerRobustness, NonFiniteInputIsRejectedAndReferencesHeld) {
-  Planner planner(PlannerOptions(), SyntheticKmp());
+// Without the sensor-fault policy (SensorFaultOptions::enabled = false) any bad input is rejected and the
+// previous output held; with it, see planner_sensor_fault_test.cc.
+SensorFaultOptions RejectAndHold() {
+  SensorFaultOptions o;
+  o.enabled = false;
+  return o;
+}
+
+TEST(PlannerRobustness, NonFiniteInputIsRejectedAndReferencesHeldWithoutTheFaultPolicy) {
+  Planner planner(PlannerOptions(), SyntheticKmp(), SwingSafetyOptions(), RejectAndHold());
   ClosedLoop loop(&planner);
   loop.Run(200);
   const PlannerOutput before = planner.last_output();
@@ -269,8 +277,8 @@ TEST(PlannerRobustness, NonFiniteInputIsRejectedAndReferencesHeld) {
   EXPECT_EQ(out.num_rejected, 3);
 }
 
-TEST(PlannerRobustness, AbsurdInputAndBackwardTimeAreRejected) {
-  Planner planner(PlannerOptions(), SyntheticKmp());
+TEST(PlannerRobustness, AbsurdInputAndBackwardTimeAreRejectedWithoutTheFaultPolicy) {
+  Planner planner(PlannerOptions(), SyntheticKmp(), SwingSafetyOptions(), RejectAndHold());
   ClosedLoop loop(&planner);
   loop.Run(100);
   const PlannerOutput before = planner.last_output();

@@ -3,7 +3,9 @@
 // Closed-loop LIP simulation around the planner for the tests: the LIP is integrated exactly
 // (lip/lip_model.h, eq. 3) with the planner's CoP held constant between 500 Hz ticks.
 #include <functional>
+#include <cmath>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -117,5 +119,100 @@ class ClosedLoop {
   long k_ = 0;
   Eigen::Vector2d c_, cdot_, cop_;
 };
+
+// One tick of a FaultLoop: what the planner was given, what it returned, the true state at the tick.
+struct FaultRecord {
+  planner::PlannerInput input;
+  planner::PlannerOutput output;
+  Eigen::Vector2d c, cdot;  // true CoM at the tick
+  double period = 0.0;      // true time to the next tick
+};
+
+// ClosedLoop with a period per tick (`period(k)`, default 2 ms) and a hook that corrupts what the planner is given
+// (`corrupt(k, &input)`, after the true state and time are filled in). The LIP moves over the TRUE periods with the
+// CoP reference of each tick held (exact, eq. 3). Allocation-free per tick when records == nullptr.
+class FaultLoop {
+ public:
+  using Corrupt = std::function<void(long, planner::PlannerInput*)>;
+  using Period = std::function<double(long)>;
+  explicit FaultLoop(planner::Planner* planner) : planner_(planner) {
+    const planner::ReferenceState ref = planner->ReferenceStateAt(0.0);
+    c_ = ref.com_position;
+    cdot_ = ref.com_velocity;
+    cop_ = ref.cop;
+  }
+
+  void Run(int ticks, const Corrupt& corrupt = nullptr, std::vector<FaultRecord>* records = nullptr,
+           const Period& period = nullptr, const std::function<void(double, Eigen::Vector2d*)>& kick = nullptr) {
+    const double omega = planner_->omega();
+    for (int i = 0; i < ticks; ++i) {
+      const double h = period ? period(k_) : kTickPeriod;
+      if (kick) kick(t_, &cdot_);
+      planner::PlannerInput in;
+      in.t = t_;
+      in.com_position = c_;
+      in.com_velocity = cdot_;
+      in.cop = cop_;
+      if (corrupt) corrupt(k_, &in);
+      planner::PlannerOutput out;
+      planner_->Tick(in, &out);
+      if (records != nullptr) records->push_back({in, out, c_, cdot_, h});
+      cop_ = out.cop_reference;
+      for (int a = 0; a < 2; ++a) {
+        const lip::LipAxisState s = lip::PropagateAxis({c_[a], cdot_[a]}, cop_[a], omega, h);
+        c_[a] = s.c;
+        cdot_[a] = s.cdot;
+      }
+      t_ += h;
+      ++k_;
+    }
+  }
+
+  const Eigen::Vector2d& com() const { return c_; }
+  const Eigen::Vector2d& com_velocity() const { return cdot_; }
+  double t() const { return t_; }
+
+ private:
+  planner::Planner* planner_;
+  long k_ = 0;
+  double t_ = 0.0;
+  Eigen::Vector2d c_, cdot_, cop_;
+};
+
+// Every number of a planner output is finite.
+inline bool OutputFinite(const planner::PlannerOutput& o) {
+  const double scalars[] = {o.t, o.t_e, o.step_start_time, o.step.s_x, o.step.s_y, o.step.T, o.step.p_x,
+                            o.step.p_y, o.step.t_ch, o.step.t_sh, o.swing_phase, o.prediction_age_s};
+  for (double v : scalars) {
+    if (!std::isfinite(v)) return false;
+  }
+  return o.cop_reference.allFinite() && o.com_position_reference.allFinite() && o.com_velocity_reference.allFinite() &&
+         o.previous_footstep.allFinite() && o.support_foot.allFinite() && o.next_footstep.allFinite() &&
+         o.next_footstep_reference.allFinite() && o.swing_foot_position.allFinite() &&
+         o.swing_foot_velocity.allFinite() && o.com_position_used.allFinite() && o.com_velocity_used.allFinite() &&
+         o.cop_used.allFinite();
+}
+
+// The references are inside the Table V bounds of `q`: step length and width, duration, the CoP in the support
+// foot's box (mirrored for the right foot, also as cop_reference - support_foot), the swing foot not under the
+// floor. Empty string if so, else what is violated.
+inline std::string OutsideBounds(const planner::PlannerOutput& o, const qcqp::QcqpOptions& q) {
+  constexpr double kTol = 1e-9;
+  const bool mirror = o.support_leg == qcqp::SupportLeg::kRight && q.mirror_p_y_for_right_support;
+  const double py_lo = mirror ? -q.p_y_max : q.p_y_min, py_hi = mirror ? -q.p_y_min : q.p_y_max;
+  const Eigen::Vector2d p = o.cop_reference - o.support_foot;
+  if (o.step.s_x < q.s_x_min - kTol || o.step.s_x > q.s_x_max + kTol) return "s_x";
+  if (std::abs(o.step.s_y) < q.s_y_abs_min - kTol || std::abs(o.step.s_y) > q.s_y_abs_max + kTol) return "s_y";
+  if (o.step.T < q.T_min - kTol || o.step.T > q.T_max + kTol) return "T";
+  if (o.step.p_x < q.p_x_min - kTol || o.step.p_x > q.p_x_max + kTol || p.x() < q.p_x_min - kTol ||
+      p.x() > q.p_x_max + kTol) {
+    return "p_x";
+  }
+  if (o.step.p_y < py_lo - kTol || o.step.p_y > py_hi + kTol || p.y() < py_lo - kTol || p.y() > py_hi + kTol) {
+    return "p_y";
+  }
+  if (o.swing_foot_position.z() < -kTol) return "swing z";
+  return "";
+}
 
 }  // namespace gaitsynth::testing

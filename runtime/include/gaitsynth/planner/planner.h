@@ -1,5 +1,7 @@
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <memory>
 
 #include <Eigen/Core>
@@ -14,14 +16,75 @@
 
 namespace gaitsynth::planner {
 
-// Outcome of one tick. Anything but kOk means the input was rejected and the previous output is held.
+// Outcome of one tick. kOk: the input was used as measured. kFaultCompensated / kDegraded: a sensor fault was
+// detected and compensated (PlannerOutput::faults says which, SensorFaultOptions how); the references are computed
+// and safe. kRejected*: the tick was not used and the previous output is held.
 enum class PlannerStatus {
   kOk,
-  kRejectedNonFinite,  // NaN/Inf in the time, CoM or CoP
-  kRejectedAbsurd,     // CoM or CoP offset from the support foot, or CoM speed, beyond LoopOptions limits
+  kRejectedNonFinite,  // NaN/Inf in the time (with SensorFaultOptions::enabled = false: also in the CoM or CoP)
+  kRejectedAbsurd,     // (enabled = false only) CoM or CoP offset from the support foot, or CoM speed, beyond
+                       // LoopOptions limits
   kRejectedTime,       // t before the previous tick (or Reset's t0), or more than max_tick_interval_s after it
+  kFaultCompensated,   // a fault in `faults` was compensated; the references are closed-loop on the rest
+  kDegraded,           // no valid CoM measurement for more than max_prediction_s: open loop on the LIP prediction
 };
 const char* ToString(PlannerStatus status) noexcept;
+
+// Sensor faults, bit flags of PlannerOutput::faults. The policy of each is in SensorFaultOptions.
+enum SensorFault : std::uint32_t {
+  kFaultNonFiniteCom = 1u << 0,       // NaN/Inf CoM position or velocity: the LIP prediction is used
+  kFaultImplausibleCom = 1u << 1,     // CoM offset or speed beyond LoopOptions limits: the prediction is used
+  kFaultFrozenEstimate = 1u << 2,     // the CoM state repeats while the LIP predicts motion: the prediction is used
+  kFaultPredictionExpired = 1u << 3,  // the prediction is older than max_prediction_s: status kDegraded
+  kFaultNonFiniteCop = 1u << 4,       // NaN/Inf CoP: the previous tick's CoP reference is used
+  kFaultCopOutsidePolygon = 1u << 5,  // CoP outside the support foot's box (Table V): clamped onto it
+  kFaultTickJitter = 1u << 6,         // tick period off nominal_tick_s by more than the tolerance: timestamps used
+  kFaultDuplicateTime = 1u << 7,      // the same timestamp as the previous tick: processed, no time advance
+  kFaultTimeBackwards = 1u << 8,      // t before the previous tick: rejected, previous output held
+  kFaultTimeGap = 1u << 9,            // t more than max_tick_interval_s after the previous tick: rejected, held
+  kFaultNonFiniteTime = 1u << 10,     // NaN/Inf t: rejected, held
+};
+inline constexpr int kNumSensorFaults = 11;
+// Name of one bit ("non_finite_com", ...), "" for an unknown bit.
+const char* SensorFaultName(std::uint32_t bit) noexcept;
+
+// What the planner does with faulty sensor samples (issue 6). Not in the config file (like SwingSafetyOptions):
+// on by default, off only to compare with the reject-and-hold behaviour of issue 3.
+//  - CoM non-finite or implausible (LoopOptions limits): the sample is replaced by the last CoM estimate
+//    propagated by the LIP (eq. 3) with the CoP reference applied since, over the actual time stamps. After
+//    max_prediction_s without a valid sample the status is kDegraded (still the prediction: the references stay
+//    finite and inside the bounds; the controller decides to stop).
+//  - frozen estimate: a CoM state repeated within freeze_repeat_tolerance while time advances is compared with the
+//    LIP prediction from its first occurrence; when they differ by more than the freeze thresholds the samples are
+//    stale and the prediction from the first occurrence is used (its age counts from there).
+//  - CoP non-finite: the previous CoP reference (what the controller applied); outside the support foot's Table V
+//    box by more than cop_tolerance: clamped onto the box (a CoP cannot leave the support polygon).
+//  - time: every duration uses the actual time stamps (t_e, the QCQP period, the prediction); a period off
+//    nominal_tick_s is only reported; a duplicated stamp is processed without advancing time (no frozen-estimate
+//    evidence); a stamp going backwards, a gap beyond max_tick_interval_s or a non-finite stamp is rejected and
+//    the previous output held (the controller keeps applying it; the next valid tick covers the interval).
+struct SensorFaultOptions {
+  bool enabled = true;
+  // 1 / omega = 0.30 s is the LIP's time constant (omega = 3.32 1/s, Sec. V: Z_c = 0.89 m): an error of the
+  // predicted DCM grows as e^(omega t), x1.94 after 0.2 s; beyond that the open-loop prediction is not trusted
+  double max_prediction_s = 0.2;
+  double nominal_tick_s = 0.002;  // Sec. V.B: 500 Hz
+  // a period off nominal by more than this (s) is reported as jitter (a 2 ms tick of a 500 Hz loop +-25 %)
+  double tick_jitter_tolerance_s = 0.0005;
+  // "the same state" (m, m/s): a stuck estimator repeats its output bit for bit; a walking CoM changes its
+  // velocity by ~1e-3 m/s per tick
+  double freeze_repeat_tolerance = 1e-12;
+  // a repeated state is frozen once the LIP prediction from its first occurrence has moved by more than these:
+  // 2 mm is ~10 ticks at the gait's 0.1-0.3 m/s, 0.02 m/s ~20 ticks at omega^2 |c - p| ~ 0.5 m/s^2; an estimator
+  // at half the tick rate (each sample twice, 0.6 mm apart) is not flagged
+  double freeze_position_threshold = 0.002;
+  double freeze_velocity_threshold = 0.02;
+  // a CoP reading outside the box by more than this (m) is flagged and clamped (rounding of the world-frame sum)
+  double cop_tolerance = 1e-6;
+
+  // True if every field is in range; otherwise "faults.<field> = <value> violates <rule>" in *error.
+  bool Validate(std::string* error) const;
+};
 
 // Where the swing foot is within the step (lift-off at (1 - f)/2 T, touchdown at (1 + f)/2 T, f = 0.8).
 enum class SwingState { kBeforeLiftOff, kSwinging, kLanded };
@@ -107,12 +170,25 @@ struct PlannerOutput {
 
   qcqp::QcqpSummary qcqp_summary;  // of the last solve
 
+  // sensor faults (SensorFaultOptions): this tick's bits, the bits seen since Reset, the CoM actually used
+  std::uint32_t faults = 0;
+  std::uint32_t faults_seen = 0;
+  bool com_predicted = false;      // the CoM below is the LIP prediction, not the sample
+  double prediction_age_s = 0.0;   // time since the last valid CoM sample when predicted, else 0
+  Eigen::Vector2d com_position_used = Eigen::Vector2d::Zero();  // world
+  Eigen::Vector2d com_velocity_used = Eigen::Vector2d::Zero();
+  Eigen::Vector2d cop_used = Eigen::Vector2d::Zero();            // world, after the CoP policy
+
   // counters since Reset
   int num_solves = 0;
   int num_replans = 0;
   int num_rejected = 0;
   int num_ground_clamps = 0;        // ticks with swing_ground_clamped (should stay ~0)
   double max_ground_clamp_depth = 0.0;  // m, the deepest commanded z that was lifted to 0
+  std::array<int, kNumSensorFaults> fault_ticks{};  // ticks with bit i of `faults` set
+  int num_faulted_ticks = 0;        // ticks with any fault
+  int num_degraded_ticks = 0;       // ticks with status kDegraded
+  double max_prediction_age_s = 0.0;
 };
 
 // The gait planner a 500 Hz controller calls (issue 3, Sec. III-V). Model/workspace split:
@@ -120,7 +196,8 @@ struct PlannerOutput {
 // allocates everything (QCQP solver, KMP adaptation workspace, footstep plan); Reset and Tick are
 // noexcept, allocation-free and log-free.
 //
-// Each tick: reject a non-finite or absurd input (hold the previous output); switch the step when
+// Each tick: apply the sensor-fault policy (SensorFaultOptions: predict a bad CoM sample with the LIP, clamp the
+// CoP onto the foot, reject an unusable time stamp and hold the previous output); switch the step when
 // t_e reaches the optimized T (the swing foot lands at d_i + s, which becomes the support, the
 // QCQP warm start is reset); run the QCQP at each step switch and every qcqp_period_s, in the
 // support frame with s_ref = d^ref_{i+1} - d_i (eq. 9, d_i the ACTUAL support foot) and T_ref of the
@@ -133,11 +210,13 @@ struct PlannerOutput {
 class Planner {
  public:
   // `kmp` must outlive the planner (one immutable model may serve many planners).
-  Planner(const PlannerOptions& options, const Kmp& kmp, const SwingSafetyOptions& safety = {});
+  Planner(const PlannerOptions& options, const Kmp& kmp, const SwingSafetyOptions& safety = {},
+          const SensorFaultOptions& faults = {});
   // Builds and owns the Kmp; the swing convention comes from model.conventions.swing_convention
   // ("left..." or "right..."; empty keeps options.swing.model_swings_left_foot).
   static std::unique_ptr<Planner> Create(const PlannerOptions& options, const KmpModel& model,
-                                         const SwingSafetyOptions& safety = {});
+                                         const SwingSafetyOptions& safety = {},
+                                         const SensorFaultOptions& faults = {});
   ~Planner();
   Planner(const Planner&) = delete;
   Planner& operator=(const Planner&) = delete;
@@ -153,13 +232,18 @@ class Planner {
 
   const PlannerOptions& options() const noexcept { return options_; }
   const SwingSafetyOptions& safety() const noexcept { return safety_; }
+  const SensorFaultOptions& fault_options() const noexcept { return faults_; }
   const FootstepPlan& plan() const noexcept { return plan_; }
   const PlannerOutput& last_output() const noexcept { return out_; }
   double omega() const noexcept { return omega_; }
 
  private:
-  Planner(const PlannerOptions& options, std::unique_ptr<Kmp> kmp, const SwingSafetyOptions& safety);
+  Planner(const PlannerOptions& options, std::unique_ptr<Kmp> kmp, const SwingSafetyOptions& safety,
+          const SensorFaultOptions& faults);
   bool CheckInput(const PlannerInput& in, PlannerStatus* status) const noexcept;
+  // SensorFaultOptions policy: false if the tick is rejected; else *used is the input to plan from
+  bool FilterInput(const PlannerInput& in, PlannerInput* used, PlannerStatus* status) noexcept;
+  void CountFaults() noexcept;  // this tick's faults into the counters
   void SwitchStep(double t) noexcept;
   void Solve(const PlannerInput& in, double t_e) noexcept;
   void UpdateSwing(double t_e) noexcept;
@@ -223,6 +307,20 @@ class Planner {
   double prescale_sign_ = 1.0;
   Eigen::Vector2d model_start_ = Eigen::Vector2d::Zero();  // the model's nominal swing start/end (x, y)
   Eigen::Vector2d model_end_ = Eigen::Vector2d::Zero();
+
+  // sensor faults (SensorFaultOptions, FilterInput): the CoM estimate used at t_last_ (world), the CoP applied
+  // since (the last reference), the last finite sample and the LIP prediction from its first repetition
+  SensorFaultOptions faults_;
+  lip::LipState estimate_;
+  Eigen::Vector2d cop_applied_ = Eigen::Vector2d::Zero();
+  double last_valid_t_ = 0.0;  // time of the last valid CoM sample
+  bool have_sample_ = false;
+  Eigen::Vector2d sample_c_ = Eigen::Vector2d::Zero(), sample_cdot_ = Eigen::Vector2d::Zero();
+  double sample_t_ = 0.0;      // when sample_ was first seen
+  int repeats_ = 0;            // consecutive ticks (with time advancing) that repeated sample_
+  double repeat_t0_ = 0.0;     // time of the first occurrence of the repeated sample
+  lip::LipState repeat_prediction_;
+  bool frozen_ = false;
 
   PlannerOutput out_;
 };

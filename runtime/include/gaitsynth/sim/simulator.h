@@ -9,6 +9,7 @@
 #include "gaitsynth/planner/planner.h"
 #include "gaitsynth/sim/capturability.h"
 #include "gaitsynth/sim/scenario.h"
+#include "gaitsynth/sim/sensor_faults.h"
 
 namespace gaitsynth::sim {
 
@@ -38,6 +39,9 @@ namespace gaitsynth::sim {
 struct SimulatorOptions {
   double tick = 0.002;  // s, Sec. V.B: the balance controller runs at 500 Hz
   bool record = true;   // keep the per-tick time series (off in bisections and sweeps)
+  // sensor faults injected into the planner's input (issue 6; off by default) and the planner's policy for them
+  SensorFaultModel faults;
+  planner::SensorFaultOptions planner_faults;
 };
 
 // One recorded tick (world frame, x forward, y left; support-frame quantities say so).
@@ -88,7 +92,11 @@ struct SimResult {
   std::string recovery_note;     // why not recovered, or what was compared
   double max_footstep_error = 0.0;  // over the compared tail (or the whole run without pushes)
   int cop_clamped_ticks = 0;
-  int rejected_ticks = 0;
+  int rejected_ticks = 0;        // ticks the planner rejected (input_rejected: previous output held)
+  int fault_ticks = 0;           // ticks the planner reported a sensor fault on (PlannerOutput::faults != 0)
+  int degraded_ticks = 0;        // ticks with status kDegraded
+  std::uint32_t faults_seen = 0; // OR of the planner's fault bits
+  InjectedFaults injected;       // what SimulatorOptions::faults injected
   double end_time = 0.0;
   std::vector<SimSample> samples;
   std::vector<SimStep> steps;
@@ -139,6 +147,8 @@ class Simulator {
 
 // Per-step table like the paper's Tables I and III (index 1-based, support leg, s_x, s_y, |s_y|, T).
 std::string StepTable(const SimResult& result);
+// JSON array of the names of the planner's fault bits, e.g. ["non_finite_com", "tick_jitter"].
+std::string FaultNamesJson(std::uint32_t bits);
 // JSON summary: recovered, fall_time (number or null), fall_reason, steps [{index, support, s_x, s_y, T}], ...
 std::string SummaryJson(const SimResult& result);
 // CSV of the time series (one header line, one row per sample) and of the steps.
