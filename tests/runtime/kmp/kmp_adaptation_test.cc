@@ -1,5 +1,6 @@
 // KMP adaptation to desired points (Sec. IV): Schur complement vs the naive (N + L) rebuild, passing through
 // desired positions and velocities, covariance shrinking near them, bad input.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -50,11 +51,11 @@ TEST(KmpAdaptation, SchurComplementEqualsNaiveRebuild) {
   }
   std::printf("Schur vs naive (N+L) rebuild: mean max error %.3g (scale %.3g), covariance relative %.3g\n", mean_err,
               mean_scale, cov_err);
-  // measured 1.5e-9 m (2.5e-9 relative; against a long-double rebuild: Schur 1.5e-9, naive 1.6e-10): the system is
-  // ill-conditioned (cond ~1e10: kernel eigenvalues decay fast, lambda Sigma ~1e-6), ten times the measured
-  EXPECT_LT(mean_err, 2.5e-8 * mean_scale);
-  // measured 3.7e-11
-  EXPECT_LT(cov_err, 5e-10);
+  // measured 1.8e-9 relative (rank 98; 1.6e-9 at kPivotTolerance 1e-16, rank 114): the system is ill-conditioned
+  // (cond ~1e10: kernel eigenvalues decay fast, lambda Sigma ~1e-6); ten times the measured
+  EXPECT_LT(mean_err, 2e-8 * mean_scale);
+  // measured 3.8e-11 (9.7e-11 at 1e-16); ten times that
+  EXPECT_LT(cov_err, 4e-10);
 }
 
 TEST(KmpAdaptation, SchurComplementEqualsNaiveRebuildOnNonUniformPhases) {
@@ -72,7 +73,9 @@ TEST(KmpAdaptation, SchurComplementEqualsNaiveRebuildOnNonUniformPhases) {
     err = std::max(err, (xi - naive.Mean(i / 200.0)).cwiseAbs().maxCoeff());
     scale = std::max(scale, xi.cwiseAbs().maxCoeff());
   }
-  EXPECT_LT(err, 2.5e-8 * scale);
+  std::printf("Schur vs naive, non-uniform phases (rank %d): mean max error %.3g (scale %.3g)\n", kmp.rank(), err, scale);
+  // measured 8.3e-10 relative (rank 96; 4.6e-10 at kPivotTolerance 1e-16, rank 114); ten times that
+  EXPECT_LT(err, 1e-8 * scale);
 }
 
 TEST(KmpAdaptation, PassesThroughDesiredPointsWithMissProportionalToTheirCovariance) {
@@ -212,11 +215,13 @@ TEST(KmpAdaptation, RejectsBadInputAndKeepsPreviousState) {
 // through the feature-space Schur complement, against the naive (N + L) rebuild, for the trained model's kernel
 // (l = 100) and the synthetic one (l = 500) at N = 200, position + velocity and position-only outputs. The
 // workspace is re-used across the phase changes (only the changed column block is recomputed).
-void ExpectNewPhaseReadaptationMatchesNaive(int points, double length_scale, int output_dim, double tolerance) {
+void ExpectNewPhaseReadaptationMatchesNaive(int points, double length_scale, int output_dim, double tolerance,
+                                            bool uniform = true) {
   SyntheticOptions o;
   o.points = points;
   o.length_scale = length_scale;
   o.output_dim = output_dim;
+  o.uniform = uniform;
   const Kmp kmp(MakeSyntheticModel(o));
   const Eigen::Vector3d hard = Eigen::Vector3d::Constant(1e-10);
   // slot order of SwingTrajectory: end, start (the foot's state), via
@@ -243,19 +248,26 @@ void ExpectNewPhaseReadaptationMatchesNaive(int points, double length_scale, int
       scale = std::max(scale, ref.head(output_dim).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("new-phase re-adaptation N=%d l=%g D=%d (rank %d): max |features - naive| %.3g (scale %.3g)\n", points,
-              length_scale, output_dim, kmp.rank(), worst, scale);
+  std::printf("new-phase re-adaptation N=%d l=%g D=%d %s (rank %d): max |features - naive| %.3g (scale %.3g)\n",
+              points, length_scale, output_dim, uniform ? "uniform" : "non-uniform", kmp.rank(), worst, scale);
   EXPECT_LT(worst, tolerance * scale);
 }
 
 TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildTrainedKernel) {
-  // measured 1.5e-8 relative (5.0e-9 m; the wider kernel makes both systems worse conditioned); ten times that
-  ExpectNewPhaseReadaptationMatchesNaive(200, 100.0, 6, 1.5e-7);
+  // measured 7.1e-9 relative (rank 49; 1.6e-8 at kPivotTolerance 1e-16, rank 67, the extra pivots rounding noise);
+  // ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(200, 100.0, 6, 7e-8);
 }
 
 TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildSyntheticKernel) {
-  // measured 2.4e-8 relative (7.7e-9 m); ten times that
-  ExpectNewPhaseReadaptationMatchesNaive(200, 500.0, 6, 2.5e-7);
+  // measured 1.8e-8 relative (rank 97; 2.3e-8 at kPivotTolerance 1e-16, rank 121); ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(200, 500.0, 6, 2e-7);
+}
+
+TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildOnNonUniformPhases) {
+  // the general (windowed) query and feature path, trained kernel: measured 2.8e-9 relative (rank 49; 2.1e-8 at
+  // kPivotTolerance 1e-16, rank 67); ten times that
+  ExpectNewPhaseReadaptationMatchesNaive(200, 100.0, 6, 3e-8, /*uniform=*/false);
 }
 
 TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildPositionOnly) {
@@ -263,17 +275,25 @@ TEST(KmpAdaptation, NewPhaseReadaptationMatchesNaiveRebuildPositionOnly) {
   ExpectNewPhaseReadaptationMatchesNaive(100, 500.0, 3, 5e-10);
 }
 
-TEST(KmpAdaptation, FeatureRankIsFarBelowTheReferenceSize) {
-  // the Gaussian's numerical rank depends on l, not N: doubling N adds few pivots
-  SyntheticOptions o;
-  o.length_scale = 100.0;
-  const Kmp k100(MakeSyntheticModel(o));
-  o.points = 200;
-  const Kmp k200(MakeSyntheticModel(o));
-  std::printf("rank at l = 100: N = 100 -> %d, N = 200 -> %d (of 2N candidates)\n", k100.rank(), k200.rank());
-  EXPECT_LT(k200.rank(), 2 * 200 / 5);
-  EXPECT_LT(k200.rank(), k100.rank() + k100.rank() / 2);
-  EXPECT_GT(k100.rank(), 10);
+TEST(KmpAdaptation, FeatureRankIsSetByTheLengthScaleNotByTheReferenceSize) {
+  // the Gaussian's numerical rank depends on l, not N, when the pivoted Cholesky stops above its rounding floor:
+  // measured 48 / 49 / 48 (l = 100) and 98 / 97 / 98 (l = 500) at N = 100 / 200 / 400. At kPivotTolerance 1e-16
+  // (below the floor) rounding-noise pivots made it 58 / 67 / 74 and 114 / 121 / 135, which fails the spread check.
+  for (double l : {100.0, 500.0}) {
+    int lo = 1 << 30, hi = 0;
+    for (int n : {100, 200, 400}) {
+      SyntheticOptions o;
+      o.points = n;
+      o.length_scale = l;
+      const Kmp kmp(MakeSyntheticModel(o));
+      std::printf("rank at l = %g, N = %d: %d (of %d candidates)\n", l, n, kmp.rank(), 2 * n);
+      if (n == 400) EXPECT_LT(kmp.rank(), 2 * n / 5);  // a fifth of the candidates at most
+      lo = std::min(lo, kmp.rank());
+      hi = std::max(hi, kmp.rank());
+    }
+    EXPECT_LE(hi - lo, 2);
+    EXPECT_GT(lo, 10);
+  }
 }
 
 }  // namespace

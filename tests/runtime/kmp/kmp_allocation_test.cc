@@ -1,8 +1,7 @@
-// Per-tick KMP calls allocate nothing: malloc/calloc/realloc are replaced in this executable by counting wrappers
-// around glibc's __libc_* functions (operator new and Eigen's aligned_malloc both end in malloc).
-#include <cstddef>
+// Per-tick KMP calls allocate nothing, counted by the shared allocation counter
+// (tests/testing/allocation_counter.h: the C allocator, which Eigen uses, and
+// operator new; through the sanitizer's hooks in the ASan build).
 #include <cmath>
-#include <cstdlib>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -10,46 +9,21 @@
 #include "gaitsynth/kmp/kmp.h"
 #include "gaitsynth/kmp/swing_trajectory.h"
 #include "runtime/kmp/kmp_test_models.h"
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-volatile long g_allocations = 0;
-}
-
-extern "C" {
-void* malloc(std::size_t size) {
-  ++g_allocations;
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  ++g_allocations;
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  ++g_allocations;
-  return __libc_realloc(p, size);
-}
-void free(void* p) { __libc_free(p); }
-}
+#include "testing/allocation_counter.h"
 
 namespace gaitsynth {
 namespace {
 
-long Allocations() { return g_allocations; }
-
 TEST(KmpAllocation, CounterSeesAllocations) {
-  // negative control: the counter works for operator new and for Eigen's heap storage
-  const long before = Allocations();
-  std::vector<double>* v = new std::vector<double>(100);
-  Eigen::MatrixXd m = Eigen::MatrixXd::Random(20, 20);
-  const long after = Allocations();
-  EXPECT_GE(after - before, 3);
+  // negative control: the counter works for operator new and for Eigen's heap
+  // storage
+  std::vector<double> *v = nullptr;
+  Eigen::MatrixXd m;
+  const long n = testing::AllocationsDuring([&] {
+    v = new std::vector<double>(100);
+    m = Eigen::MatrixXd::Random(20, 20);
+  });
+  EXPECT_GE(n, 3);
   delete v;
   EXPECT_GT(m.norm(), 0.0);
 }
@@ -58,34 +32,36 @@ TEST(KmpAllocation, PerTickCallsDoNotAllocate) {
   const Kmp kmp(testing::MakeSyntheticModel());
   KmpAdaptation w(kmp);
   const Eigen::Vector3d hard = Eigen::Vector3d::Constant(1e-8);
-  const KmpDesiredPoint points[3] = {MakeKmpDesiredPoint(0.0, {-0.1, 0, 0}, {0, 0, 0.3}, hard, hard),
-                                     MakeKmpDesiredPoint(0.43, {0, 0.02, 0.08}, {0.3, 0, 0}, hard, hard),
-                                     MakeKmpDesiredPoint(1.0, {0.12, 0, 0}, {0, 0, 0}, hard, hard)};
+  const KmpDesiredPoint points[3] = {
+      MakeKmpDesiredPoint(0.0, {-0.1, 0, 0}, {0, 0, 0.3}, hard, hard),
+      MakeKmpDesiredPoint(0.43, {0, 0.02, 0.08}, {0.3, 0, 0}, hard, hard),
+      MakeKmpDesiredPoint(1.0, {0.12, 0, 0}, {0, 0, 0}, hard, hard)};
   const double phases[3] = {0.0, 0.43, 1.0};
   Vector6d means[3];
   Matrix6d covs[3];
-  for (int j = 0; j < 3; ++j) means[j] = points[j].mean, covs[j] = points[j].covariance;
+  for (int j = 0; j < 3; ++j)
+    means[j] = points[j].mean, covs[j] = points[j].covariance;
   Eigen::Vector3d p, v;
   Vector6d xi;
   Matrix6d cov;
   double sink = 0.0;
 
-  const long before = Allocations();
-  EXPECT_EQ(w.SetDesiredPhases(phases, 3), KmpStatus::kOk);
-  EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
-  EXPECT_EQ(w.Adapt(points, 3), KmpStatus::kOk);
-  for (int i = 0; i <= 100; ++i) {
-    EXPECT_EQ(w.Query(i / 100.0, &p, &v), KmpStatus::kOk);
-    EXPECT_EQ(w.QueryMean(i / 100.0, &xi), KmpStatus::kOk);
-    sink += p.sum() + v.sum() + xi.sum();
-  }
-  EXPECT_EQ(w.QueryCovariance(0.3, &cov), KmpStatus::kOk);
-  const double moved[3] = {0.21, 0.43, 1.0};
-  EXPECT_EQ(w.SetDesiredPhases(moved, 3), KmpStatus::kOk);
-  EXPECT_EQ(w.SetDesiredPhases(phases, 3), KmpStatus::kOk);
-  EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
-  const long after = Allocations();
-  EXPECT_EQ(after - before, 0);
+  const long n = testing::AllocationsDuring([&] {
+    EXPECT_EQ(w.SetDesiredPhases(phases, 3), KmpStatus::kOk);
+    EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
+    EXPECT_EQ(w.Adapt(points, 3), KmpStatus::kOk);
+    for (int i = 0; i <= 100; ++i) {
+      EXPECT_EQ(w.Query(i / 100.0, &p, &v), KmpStatus::kOk);
+      EXPECT_EQ(w.QueryMean(i / 100.0, &xi), KmpStatus::kOk);
+      sink += p.sum() + v.sum() + xi.sum();
+    }
+    EXPECT_EQ(w.QueryCovariance(0.3, &cov), KmpStatus::kOk);
+    const double moved[3] = {0.21, 0.43, 1.0};
+    EXPECT_EQ(w.SetDesiredPhases(moved, 3), KmpStatus::kOk);
+    EXPECT_EQ(w.SetDesiredPhases(phases, 3), KmpStatus::kOk);
+    EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
+  });
+  EXPECT_EQ(n, 0);
   EXPECT_TRUE(std::isfinite(sink + cov.sum()));
 }
 
@@ -98,17 +74,18 @@ TEST(KmpAllocation, SwingTrajectoryDoesNotAllocate) {
   targets.end_position = {0.1, 0.0, 0.0};
   Eigen::Vector3d p, v;
   Matrix6d cov;
-  const long before = Allocations();
-  EXPECT_EQ(swing.Start(0.7, {-0.1, 0.0, 0.0}, {0.0, 0.0, 0.0}, targets), KmpStatus::kOk);
-  EXPECT_EQ(swing.Evaluate(0.2, &p, &v), KmpStatus::kOk);
-  targets.end_position.x() = 0.15;
-  EXPECT_EQ(swing.Replan(0.2, 0.6, p, v, targets), KmpStatus::kOk);
-  EXPECT_EQ(swing.Evaluate(0.3, &p, &v), KmpStatus::kOk);
-  EXPECT_EQ(swing.EvaluateCovariance(0.3, &cov), KmpStatus::kOk);
-  const long after = Allocations();
-  EXPECT_EQ(after - before, 0);
+  const long n = testing::AllocationsDuring([&] {
+    EXPECT_EQ(swing.Start(0.7, {-0.1, 0.0, 0.0}, {0.0, 0.0, 0.0}, targets),
+              KmpStatus::kOk);
+    EXPECT_EQ(swing.Evaluate(0.2, &p, &v), KmpStatus::kOk);
+    targets.end_position.x() = 0.15;
+    EXPECT_EQ(swing.Replan(0.2, 0.6, p, v, targets), KmpStatus::kOk);
+    EXPECT_EQ(swing.Evaluate(0.3, &p, &v), KmpStatus::kOk);
+    EXPECT_EQ(swing.EvaluateCovariance(0.3, &cov), KmpStatus::kOk);
+  });
+  EXPECT_EQ(n, 0);
   EXPECT_TRUE(p.allFinite() && v.allFinite() && cov.allFinite());
 }
 
-}  // namespace
-}  // namespace gaitsynth
+} // namespace
+} // namespace gaitsynth

@@ -1,7 +1,8 @@
 // Issue 5: what a loaded model holds. The C allocator of this executable is replaced by wrappers around glibc's
 // __libc_* functions that keep the live heap bytes (malloc_usable_size of each block: what the process really
 // holds); a model and its per-swing workspace (what the planner keeps of the KMP) are measured by the live bytes
-// they leave allocated after construction, the temporaries of the construction freed.
+// they leave allocated after construction, the temporaries of the construction freed. Under ASan the sanitizer's
+// malloc/free hooks keep the count instead.
 #include <malloc.h>
 
 #include <cstddef>
@@ -15,6 +16,19 @@
 #include "gaitsynth/kmp/swing_trajectory.h"
 #include "runtime/kmp/kmp_test_models.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+// ASan build: its allocator cannot be replaced; its hooks see every allocation (C and operator new) instead.
+// The sizes are the requested ones (ASan keeps no slack), at most malloc_usable_size: the bounds below still hold.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+extern "C" std::size_t __sanitizer_get_allocated_size(const volatile void* p);
+namespace {
+long g_live_bytes = 0;  // single-threaded test
+void OnMalloc(const volatile void*, std::size_t size) { g_live_bytes += static_cast<long>(size); }
+void OnFree(const volatile void* p) { g_live_bytes -= static_cast<long>(__sanitizer_get_allocated_size(p)); }
+const int g_hooks = __sanitizer_install_malloc_and_free_hooks(&OnMalloc, &OnFree);
+}  // namespace
+#else
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t n, std::size_t size);
@@ -48,6 +62,7 @@ void free(void* p) {
   __libc_free(p);
 }
 }
+#endif
 
 namespace gaitsynth {
 namespace {
@@ -56,6 +71,18 @@ struct Held {
   std::unique_ptr<Kmp> kmp;
   std::unique_ptr<SwingTrajectory> swing;
 };
+
+// What the layout of kmp.h holds for rank r, N points, output_dim D (orders = D / 3), in bytes: P^-1 (3r)^2, the
+// packed factor of P_c (3r)(3r + 1)/2, L_P r^2, the workspace's four 3r x D L_max column blocks (X, G, Z_c and the
+// features), plus per reference point the phase, mean, covariance (two heap blocks) and four D-vectors of weights,
+// each heap block with 32 bytes of allocator overhead, and 64 KB for the fixed-size parts and small vectors.
+// Worst case (r = orders N, a kernel the grid does not resolve) this is the dense method's (3 orders N)^2 (3/2).
+double LayoutBound(int r, int n, int dim) {
+  const double r3 = 3.0 * r;
+  const double doubles = r3 * r3 + r3 * (r3 + 1) / 2 + 1.0 * r * r + 4 * r3 * dim * kKmpMaxDesiredPoints;
+  const double per_point = 8.0 * (2 + dim + dim * dim + 4 * dim) + 2 * 32.0 + 40.0;
+  return 8.0 * doubles + n * per_point + 65536.0;
+}
 
 // live bytes held by a model (built from an artifact struct that is then dropped) and its swing workspace
 long HeldBytes(const testing::SyntheticOptions& o, Held* held) {
@@ -79,13 +106,17 @@ TEST(KmpMemory, CounterSeesLiveBytes) {
 
 TEST(KmpMemory, LoadedModelWithTwoHundredPointsHoldsUnderTwoMegabytes) {
   // the trained model's layout (l = 100) at N = 200: P^-1 and a packed factor, (3r)^2 and (3r)^2 / 2 doubles, instead
-  // of two (6N)^2 factors (23 MB); measured 0.75 MB
+  // of two (6N)^2 factors (23 MB); measured 0.49 MB at rank 49, layout bound 0.56 MB (0.75 MB at rank 67 with
+  // kPivotTolerance 1e-16)
   testing::SyntheticOptions o;
   o.points = 200;
   o.length_scale = 100.0;
   Held held;
   const long bytes = HeldBytes(o, &held);
-  std::printf("N = 200, l = 100 (rank %d): model + swing workspace hold %.3f MB\n", held.kmp->rank(), bytes / 1048576.0);
+  const double bound = LayoutBound(held.kmp->rank(), 200, 6);
+  std::printf("N = 200, l = 100 (rank %d): model + swing workspace hold %.3f MB (layout bound %.3f MB)\n",
+              held.kmp->rank(), bytes / 1048576.0, bound / 1048576.0);
+  EXPECT_LE(bytes, bound);
   EXPECT_LE(bytes, 2 * 1048576);
   EXPECT_GT(bytes, 0);
   // the workspace works after the measurement
@@ -98,12 +129,16 @@ TEST(KmpMemory, LoadedModelWithTwoHundredPointsHoldsUnderTwoMegabytes) {
 }
 
 TEST(KmpMemory, SyntheticKernelModelWithTwoHundredPointsHoldsUnderTwoMegabytes) {
-  // l = 500 (narrower kernel, rank 121): measured 1.98 MB, the target bound as well
+  // l = 500 (narrower kernel): measured 1.36 MB at rank 97, layout bound 1.44 MB (1.98 MB at rank 121 with
+  // kPivotTolerance 1e-16, the rounding-noise pivots: no headroom under the 2 MB target)
   testing::SyntheticOptions o;
   o.points = 200;
   Held held;
   const long bytes = HeldBytes(o, &held);
-  std::printf("N = 200, l = 500 (rank %d): model + swing workspace hold %.3f MB\n", held.kmp->rank(), bytes / 1048576.0);
+  const double bound = LayoutBound(held.kmp->rank(), 200, 6);
+  std::printf("N = 200, l = 500 (rank %d): model + swing workspace hold %.3f MB (layout bound %.3f MB)\n",
+              held.kmp->rank(), bytes / 1048576.0, bound / 1048576.0);
+  EXPECT_LE(bytes, bound);
   EXPECT_LE(bytes, 2 * 1048576);
 }
 

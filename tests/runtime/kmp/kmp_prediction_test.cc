@@ -62,8 +62,8 @@ TEST(Kmp, ReproducesReferenceMeanWithErrorShrinkingWithLambda) {
     }
     std::printf("lambda %.2g: max |xi - mu| position %.3g m, velocity %.3g m/phase, identity residual %.3g\n", lambda,
                 max_pos, max_vel, identity);
-    // the identity holds to rounding: measured <= 1.2e-12
-    EXPECT_LT(identity, 1e-11);
+    // the identity holds to rounding: measured <= 3.7e-12 (lambda = 0.01, rank 98); ten times that
+    EXPECT_LT(identity, 4e-11);
     // measured 4.5e-6, 2.6e-6, 1.4e-6 m: the error shrinks with lambda (sub-linearly: alpha grows as lambda -> 0)
     // and stays three orders below the reference's 5 mm standard deviation
     EXPECT_LT(max_pos, 4.5e-5);
@@ -145,7 +145,7 @@ void ExpectFastQueryMatchesDirect(const SyntheticOptions& o, const char* label, 
 TEST(Kmp, FastQueryMatchesDirectSumOnUniformGrid) {
   SyntheticOptions o;
   o.points = 200;
-  // output-relative differences measured 4.2e-12 and 3.1e-11: two roundings of a cancelling sum, ten times that
+  // output-relative differences measured 5.7e-12 and 3.2e-11: two roundings of a cancelling sum, ten times that
   ExpectFastQueryMatchesDirect(o, "uniform N=200 l=500", 5e-11);
   o.length_scale = 5000.0;
   ExpectFastQueryMatchesDirect(o, "uniform N=200 l=5000", 3e-10);
@@ -154,7 +154,7 @@ TEST(Kmp, FastQueryMatchesDirectSumOnUniformGrid) {
 TEST(Kmp, FastQueryMatchesDirectSumOnNonUniformPhases) {
   SyntheticOptions o;
   o.uniform = false;
-  // measured 1.0e-12
+  // measured 9.9e-13; ten times that
   ExpectFastQueryMatchesDirect(o, "non-uniform N=100 l=500", 1e-11);
 }
 
@@ -172,7 +172,7 @@ TEST(Kmp, CovarianceMatchesNaiveFormula) {
     EXPECT_GT((cov.topLeftCorner<3, 3>().diagonal().minCoeff()), 0.0);
   }
   std::printf("covariance vs naive: max relative error %.3g\n", worst);
-  // measured 8.8e-11 (both evaluate k(s,s) - |L_c^-1 k^T|^2 with the same factor); ten times the measured
+  // measured 8.5e-11 (rank 98; both evaluate k(s,s) - |L_c^-1 k^T|^2 with the same factor); ten times the measured
   EXPECT_LT(worst, 1e-9);
 }
 

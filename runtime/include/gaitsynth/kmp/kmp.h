@@ -51,8 +51,10 @@ KmpDesiredPoint MakeKmpDesiredPoint(double phase, const Eigen::Vector3d& positio
 // Structure (issue 5: speed and memory). The kernel is a scalar Gaussian times a fixed output pattern,
 // K = K_2 (x) I3 with K_2 the (orders N)^2 matrix of k and its derivatives, and its numerical rank is small
 // (the Gaussian's spectrum decays like exp(-w^2 / 4 l)): a pivoted Cholesky of K_2 to the relative residual
-// kPivotTolerance keeps r pivots (point, derivative order), r = 58 (l = 100) / 114 (l = 500) at N = 100 and
-// 67 / 121 at N = 200, independent of N once the grid resolves the kernel. With Nystroem features
+// kPivotTolerance keeps r pivots (point, derivative order), measured on the synthetic swing (kmp_test_models.h):
+// r = 48 / 49 / 48 (l = 100) and 98 / 97 / 98 (l = 500) at N = 100 / 200 / 400 (48 and 99 at N = 1000): set by
+// l, not by N, once the grid resolves the kernel. Worst case (a kernel the grid does not resolve, l -> inf):
+// r <= orders N, and then the memory below is that of the dense method, (3 orders N)^2 (3/2) doubles. With Nystroem features
 // phi(s) = L_P^-1 kappa(s) (kappa = kernel against the pivots), K ~ Psi Psi^T, Psi = phi^T (x) I3, and eq. (18)
 // becomes ridge regression in R^{3r}: P = I + sum_n Psi_n^T (lambda Sigma_n)^-1 Psi_n, w_0 = P^-1 b_0. The query keeps
 // the dual form over the pivots, xi(s) = sum_p k(s, z_p) c_p with c = (L_P^-T (x) I3) w (exact in exact arithmetic
@@ -76,8 +78,14 @@ class Kmp {
   // Kernel values below this are dropped from sums (relative error contribution measured in tests).
   static constexpr double kTruncation = 1e-18;
   // Pivoted Cholesky of K_2 stops when every candidate's residual variance is below this fraction of its prior
-  // variance (measured effect on the mean: kmp_adaptation_test).
-  static constexpr double kPivotTolerance = 1e-16;
+  // variance. The update residual_i -= f_i^2 cancels down from the prior, so a residual carries an absolute rounding
+  // error of a few eps prior_i: at 1e-16 (below eps) the last 10-45 pivots were rounding noise (relative pivot^2
+  // ~1e-16, rank growing with N: 58 -> 77 at l = 100, 114 -> 144 at l = 500 for N = 100 -> 1000, cond(L_P) 5e9-2e10).
+  // 1e-14 (45 eps) is the smallest measured value with every accepted pivot above the floor (smallest relative
+  // pivot^2 1.0e-14 .. 4.8e-14) and the rank independent of N (+-1); cond(L_P) 5e8 (l = 100) / 2.5e9 (l = 500).
+  // Larger tolerances trade accuracy for rank: 2.2e-14 (100 eps) cut l = 500 to 96 pivots but raised the Schur vs
+  // naive mismatch 10x (2e-9 -> 1.5e-8), 1e-13 and 1e-12 another 3-30x (kmp_adaptation_test).
+  static constexpr double kPivotTolerance = 1e-14;
   // Number r of pivots (the feature dimension per axis).
   int rank() const noexcept { return rank_; }
 
