@@ -14,6 +14,7 @@
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/core/file_io.h"
 #include "gaitsynth/core/sha256.h"
+#include "gaitsynth/train/bvh/bvh_import.h"
 #include "gaitsynth/train/gmm/gmr.h"
 #include "gaitsynth/train/mocap/forward_kinematics.h"
 #include "gaitsynth/train_report.pb.h"
@@ -33,8 +34,9 @@ bool HasExtension(const std::string& path, const char* ext) {
   return e == ext;
 }
 
-// resolve the inputs into one skeleton and its motion trials
-void ResolveInputs(const std::vector<std::string>& inputs, std::string* asf, std::vector<std::string>* amcs) {
+// resolve the inputs into one skeleton and its motion trials, and BVH trials
+void ResolveInputs(const std::vector<std::string>& inputs, std::string* asf, std::vector<std::string>* amcs,
+                   std::vector<std::string>* bvhs) {
   std::vector<std::string> files;
   for (const std::string& in : inputs) {
     if (fs::is_directory(in)) {
@@ -47,14 +49,18 @@ void ResolveInputs(const std::vector<std::string>& inputs, std::string* asf, std
     } else if (fs::is_regular_file(in)) {
       files.push_back(in);
     } else {
-      throw Error(in + ": no such file or directory (expected a folder of ASF/AMC files or .asf/.amc files)");
+      throw Error(in + ": no such file or directory (expected a folder of ASF/AMC or BVH files, or "
+                  ".asf/.amc/.bvh files)");
     }
   }
   std::vector<std::string> asfs;
   for (const std::string& f : files) {
     if (HasExtension(f, ".asf")) asfs.push_back(f);
     if (HasExtension(f, ".amc")) amcs->push_back(f);
+    if (HasExtension(f, ".bvh")) bvhs->push_back(f);
   }
+  // BVH trials alone need no skeleton file
+  if (!bvhs->empty() && asfs.empty() && amcs->empty()) return;
   if (asfs.size() != 1) {
     std::ostringstream msg;
     msg << "inputs: expected exactly one .asf skeleton, found " << asfs.size();
@@ -128,6 +134,7 @@ void TrainerOptions::Validate() const {
   if (!(kmp.lambda_mean > 0.0)) fail("kmp.lambda_mean", std::to_string(kmp.lambda_mean), "> 0");
   if (!(kmp.lambda_covariance > 0.0)) fail("kmp.lambda_covariance", std::to_string(kmp.lambda_covariance), "> 0");
   gmm.Validate();
+  bvh.Validate();
 }
 
 TrainerResult Train(const TrainerOptions& options, std::ostream* progress) {
@@ -136,20 +143,26 @@ TrainerResult Train(const TrainerOptions& options, std::ostream* progress) {
   TrainerResult result;
   result.output = options.output;
   std::string asf;
-  std::vector<std::string> amcs;
-  ResolveInputs(options.inputs, &asf, &amcs);
+  std::vector<std::string> amcs, bvhs;
+  ResolveInputs(options.inputs, &asf, &amcs, &bvhs);
 
   // mocap -> forward kinematics -> swing demonstrations, per trial
   ForwardKinematicsOptions fk_options;
   fk_options.frame_rate_hz = options.frame_rate_hz;
   std::vector<SwingDemonstration> swings;
   std::vector<int> swing_trial;
-  for (const std::string& amc : amcs) {
-    const JointTrajectories trial = LoadTrial(asf, amc, fk_options);
+  std::vector<std::string> trial_files = amcs;
+  trial_files.insert(trial_files.end(), bvhs.begin(), bvhs.end());
+  double bvh_frame_rate_hz = 0.0;
+  for (const std::string& file : trial_files) {
+    // ASF/AMC through the project's forward kinematics, BVH through assimp: the same JointTrajectories
+    const bool is_bvh = HasExtension(file, ".bvh");
+    const JointTrajectories trial = is_bvh ? ImportBvh(file, options.bvh) : LoadTrial(asf, file, fk_options);
+    if (is_bvh && bvh_frame_rate_hz == 0.0) bvh_frame_rate_hz = trial.frame_rate_hz;
     std::vector<SwingDemonstration> found = ExtractSwings(trial, options.segmentation, nullptr);
     TrialSummary summary;
-    summary.file = amc;
-    summary.sha256 = Sha256OfFile(amc);
+    summary.file = file;
+    summary.sha256 = Sha256OfFile(file);
     summary.frames = static_cast<int>(trial.positions.size());
     for (const auto& s : found) {
       (s.swing_foot == 'L' ? summary.swings_left : summary.swings_right)++;
@@ -158,13 +171,15 @@ TrainerResult Train(const TrainerOptions& options, std::ostream* progress) {
       swing_trial.push_back(static_cast<int>(result.trials.size()));
     }
     if (progress) {
-      *progress << "gaitsynth-train: " << amc << ": " << summary.frames << " frames, " << found.size()
+      *progress << "gaitsynth-train: " << file << ": " << summary.frames << " frames, " << found.size()
                 << " swings (" << summary.swings_left << " left, " << summary.swings_right << " right)\n";
     }
     result.trials.push_back(summary);
   }
   result.total_swings = static_cast<int>(swings.size());
-  if (swings.empty()) throw Error("inputs: no complete swing found in " + std::to_string(amcs.size()) + " trials");
+  if (swings.empty()) {
+    throw Error("inputs: no complete swing found in " + std::to_string(trial_files.size()) + " trials");
+  }
 
   // choose the demonstrations
   const std::vector<int> chosen = SelectTypical(swings, options.max_demonstrations);
@@ -223,7 +238,7 @@ TrainerResult Train(const TrainerOptions& options, std::ostream* progress) {
   model.gmm.covariances = gmm.covariances;
 
   Provenance& prov = model.provenance;
-  prov.sources.push_back({asf, Sha256OfFile(asf), 0, 0, 0});
+  if (!asf.empty()) prov.sources.push_back({asf, Sha256OfFile(asf), 0, 0, 0});
   for (const auto& t : result.trials) {
     prov.sources.push_back({t.file, t.sha256, static_cast<std::uint32_t>(t.frames),
                             static_cast<std::uint32_t>(t.swings_left + t.swings_right),
@@ -245,8 +260,9 @@ TrainerResult Train(const TrainerOptions& options, std::ostream* progress) {
   rec.nominal_step_width = options.alignment.nominal_step_width;
   rec.nominal_clearance = options.alignment.nominal_clearance;
   rec.time_warp_knots = static_cast<std::uint32_t>(options.alignment.time_warp_knots);
-  rec.frame_rate_hz = options.frame_rate_hz;
-  rec.length_unit_m = 0.0254 / 0.45;
+  // BVH-only training records the BVH frame rate and unit
+  rec.frame_rate_hz = asf.empty() ? bvh_frame_rate_hz : options.frame_rate_hz;
+  rec.length_unit_m = asf.empty() ? options.bvh.metres_per_unit : 0.0254 / 0.45;
   prov.tool = "gaitsynth-train";
   prov.tool_version = GAITSYNTH_VERSION;
   prov.created_utc = UtcNow();

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gaitsynth/artifact/kmp_model.h"
+#include "gaitsynth/train/bvh/bvh_import.h"
 #include "gaitsynth/train/gait/alignment.h"
 #include "gaitsynth/train/gait/segmentation.h"
 #include "gaitsynth/train/gait/swing_demonstration.h"
@@ -15,7 +16,8 @@ namespace gaitsynth::train {
 
 // Options of the whole offline pipeline: mocap -> swings -> alignment -> GMM (EM) -> GMR -> KMP artifact.
 struct TrainerOptions {
-  // a folder holding one .asf and its .amc trials, or explicit .asf/.amc files
+  // a folder holding one .asf and its .amc trials, or explicit .asf/.amc files; .bvh trials (in a folder or
+  // given as files) are read by the BVH import, alone or next to ASF/AMC trials
   std::vector<std::string> inputs = {"datasets/cmu/08"};
   std::string output = "artifacts/swing_kmp.pb";
   // Sec. V: "we used 5 demonstrations under subject #8"; 0 uses every complete swing
@@ -25,6 +27,8 @@ struct TrainerOptions {
   int reference_points = 100;
   // motion capture frame rate; the CMU database records at 120 Hz (AMC files do not store it)
   double frame_rate_hz = 120.0;
+  // units, axes, frame rate (from the file by default) and joint names of .bvh trials
+  BvhImportOptions bvh;
   SegmentationOptions segmentation;
   AlignmentOptions alignment;
   GmmOptions gmm;
