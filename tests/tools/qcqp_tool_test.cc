@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "testing/tool_runner.h"
@@ -62,9 +63,23 @@ TEST(QcqpTool, TextOutputNamesXTCostTerminationAndActiveSet) {
   EXPECT_NE(r.out.find("active = step_x_max step_y_inner duration_min cop_x_max cop_y_max"), std::string::npos) << r.out;
 }
 
+// The shipped config with SLSQP's 1 ms wall-time budget lifted to 1 s: the agreement below is about SLSQP's
+// converged answer, and a slow (sanitizer) build or a loaded machine can otherwise stop it early.
+std::string ConfigWithoutSqpTimeBudget() {
+  std::ifstream in(std::string(GAITSYNTH_SOURCE_DIR) + "/artifacts/config/comanplus.pbtxt");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "sqp_max_time: 0.001";
+  const std::size_t k = text.find(key);
+  if (k == std::string::npos) return "";
+  text.replace(k, key.size(), "sqp_max_time: 1.0");
+  return WriteState("comanplus_no_sqp_budget.pbtxt", text);
+}
+
 TEST(QcqpTool, SqpAndExactAgreeAndTheLinearizedFormFlipsTheCop) {
   const std::string path = WriteState("pushed_sqp.json", kPushed);
-  const Result sqp = RunQcqp("--state " + path + " --json --solver sqp");
+  const std::string config = ConfigWithoutSqpTimeBudget();
+  ASSERT_FALSE(config.empty()) << "artifacts/config/comanplus.pbtxt no longer sets sqp_max_time: 0.001";
+  const Result sqp = RunQcqp("--config " + config + " --state " + path + " --json --solver sqp");
   const Result exact = RunQcqp("--state " + path + " --json --solver exact");
   const Result lin = RunQcqp("--state " + path + " --json --form linearized");
   ASSERT_EQ(sqp.code, 0) << sqp.out;

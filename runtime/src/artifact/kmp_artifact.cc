@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -220,6 +221,20 @@ Eigen::VectorXd Segment(const google::protobuf::RepeatedField<double>& v, std::s
   return x;
 }
 
+// Every top-level message is written by SerializeKmpModel (even when empty) and serialized in field order, so a
+// file cut exactly between two of them parses; a missing one is the sign of that truncation.
+void CheckPresence(const proto::KmpModel& p, const Checker& check) {
+  const auto missing = [&](bool has, const char* field) {
+    if (!has) check.Fail(field, "is missing (truncated file?)");
+  };
+  missing(p.has_conventions(), "conventions");
+  missing(p.has_reference(), "reference");
+  missing(p.has_kmp(), "kmp");
+  missing(p.has_gmm(), "gmm");
+  missing(p.has_provenance(), "provenance");
+  missing(p.has_quality(), "quality");
+}
+
 // Checks the sizes of the repeated fields, which the conversion to structs relies on.
 void CheckProtoSizes(const proto::KmpModel& p, const Checker& check) {
   if (p.schema_version() != kKmpSchemaVersion) {
@@ -407,6 +422,20 @@ void ValidateKmpModel(const KmpModel& model, const std::string& origin) {
     if (!IsLowerHex64(s.sha256)) check.Fail(f + ".sha256", "expected 64 lowercase hex digits, got \"" + s.sha256 + "\"");
     if (s.swings_used > s.swings_detected) check.Fail(f + ".swings_used", "exceeds swings_detected");
   }
+  // the recorded training options are read by `gaitsynth inspect` and re-training: finite
+  const auto& o = model.provenance.options;
+  const std::pair<const char*, double> options[] = {
+      {"em_tolerance", o.em_tolerance},
+      {"covariance_regularization", o.covariance_regularization},
+      {"kernel_length_scale", o.kernel_length_scale},
+      {"lambda_mean", o.lambda_mean},
+      {"lambda_covariance", o.lambda_covariance},
+      {"nominal_step_length", o.nominal_step_length},
+      {"nominal_step_width", o.nominal_step_width},
+      {"nominal_clearance", o.nominal_clearance},
+      {"frame_rate_hz", o.frame_rate_hz},
+      {"length_unit_m", o.length_unit_m}};
+  for (const auto& [name, value] : options) check.Finite(std::string("provenance.options.") + name, value);
   const auto& q = model.quality;
   check.Finite("quality.log_likelihood", q.log_likelihood);
   check.Finite("quality.bic", q.bic);
@@ -430,6 +459,7 @@ KmpModel ParseKmpModel(const std::string& bytes, const std::string& origin) {
   }
   CheckNoUnknownFields(p, "", check);
   CheckProtoSizes(p, check);
+  CheckPresence(p, check);
   if (p.kmp().kernel() != proto::KmpHyperparameters::GAUSSIAN) {
     check.Fail("kmp.kernel", "must be GAUSSIAN, got " + proto::KmpHyperparameters::Kernel_Name(p.kmp().kernel()));
   }

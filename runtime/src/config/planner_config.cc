@@ -52,7 +52,8 @@ std::string LocationOf(const std::string& path, const TextFormat::ParseInfoTree&
       part = part.substr(0, bracket);
     }
     const FieldDescriptor* field = descriptor->FindFieldByName(part);
-    if (field == nullptr) return "";
+    // protobuf throws FatalException for a repeated field without an index (or a singular one with one)
+    if (field == nullptr || field->is_repeated() != (index >= 0)) return "";
     if (dot == std::string::npos || field->type() != FieldDescriptor::TYPE_MESSAGE) {
       const auto location = tree->GetLocation(field, index);
       if (location.line < 0) return "";

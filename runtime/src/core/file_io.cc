@@ -62,6 +62,15 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
     ::unlink(tmpl.c_str());
     throw Error(path + ": rename failed: " + reason);
   }
+  // make the rename itself durable (a power cut right after it could otherwise bring back the old entry);
+  // best effort: the new file is complete and in place either way
+  const std::size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
 }
 
 }  // namespace gaitsynth

@@ -45,6 +45,9 @@ struct Where {
     if (tree == nullptr) return -1;
     const pb::FieldDescriptor* fd = descriptor->FindFieldByName(field);
     if (fd == nullptr) return -1;
+    // a repeated field needs an index in range, else protobuf throws FatalException (fuzz finding: an empty
+    // explicit_steps list crashed the loader instead of naming it)
+    if (fd->is_repeated() != (index >= 0)) return -1;
     return tree->GetLocation(fd, index).line;
   }
   std::string Name(const std::string& field) const { return path.empty() ? field : path + "." + field; }
@@ -62,7 +65,7 @@ struct Where {
     const Tree* t = nullptr;
     if (tree != nullptr) {
       const pb::FieldDescriptor* fd = descriptor->FindFieldByName(field);
-      if (fd != nullptr) t = tree->GetTreeForNested(fd, index);
+      if (fd != nullptr && fd->is_repeated() == (index >= 0)) t = tree->GetTreeForNested(fd, index);
     }
     return Where{origin, p, t, d};
   }
@@ -171,7 +174,7 @@ Scenario ParseScenario(const std::string& text, const std::string& origin) {
     const proto::ExplicitSteps& es = fp.explicit_steps();
     s.default_step = ReadStep(es.default_step(), StepSpec{},
                               ew.Nested("default_step", -1, proto::StepParameters::descriptor()));
-    if (es.steps_size() == 0) ew.Fail("steps", " is empty; violates at least one step");
+    if (es.steps_size() == 0) fw.Fail("explicit_steps", ".steps is empty; violates at least one step");
     for (int i = 0; i < es.steps_size(); ++i) {
       s.steps.push_back(ReadStep(es.steps(i), s.default_step, ew.Nested("steps", i, proto::StepParameters::descriptor())));
     }

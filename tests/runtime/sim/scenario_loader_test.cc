@@ -1,8 +1,15 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <regex>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "gaitsynth/core/error.h"
+#include "gaitsynth/core/file_io.h"
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/sim_io.h"
 
@@ -169,6 +176,110 @@ TEST(ScenarioLoader, RejectsMoreThanEightPushes) {
 TEST(SimIo, JsonQuoteEscapesQuotesBackslashesAndControlCharacters) {
   EXPECT_EQ(JsonQuote("a\"b\\c\nd"), "\"a\\\"b\\\\c\\u000ad\"");
   EXPECT_EQ(JsonQuote(""), "\"\"");
+}
+
+TEST(ScenarioLoader, RejectsEmptyExplicitStepsNamingTheLine) {
+  // fuzz finding (fuzz/regressions/scenario_fuzzer/): the line lookup of the empty repeated field made protobuf
+  // throw FatalException, not gaitsynth::Error
+  EXPECT_EQ(ErrorOf("schema_version: 1\nname: \"n\"\nfootsteps {\n  explicit_steps { default_step { s_x: 0.0 } }\n}\n"
+                    "duration: 10\n"),
+            "x.pbtxt:4: footsteps.explicit_steps.steps is empty; violates at least one step");
+}
+
+// ---- the shipped scenarios under seeded corruption: valid scenario or Error starting with the file name ----
+
+// "" on acceptance (the scenario is checked), the message otherwise.
+std::string LoadOrMessage(const std::string& text, const std::string& origin) {
+  try {
+    const Scenario s = ParseScenario(text, origin);
+    EXPECT_TRUE(std::isfinite(s.duration) && s.duration > 0.0);
+    for (int k = 0; k < static_cast<int>(s.steps.size()) + 1; ++k) {
+      EXPECT_TRUE(s.Step(k).T >= 0.5 && s.Step(k).T <= 1.2) << k;  // Table V
+      EXPECT_TRUE(std::isfinite(s.Step(k).s_x) && std::isfinite(s.Step(k).s_y));
+    }
+    for (const Push& p : s.pushes) {
+      EXPECT_TRUE(std::isfinite(p.force_x) && std::isfinite(p.force_y) && p.duration > 0.0 && p.onset <= s.duration);
+    }
+    // what loads prints back to text that loads
+    EXPECT_NO_THROW(ParseScenario(ScenarioToText(s), origin));
+    return "";
+  } catch (const Error& e) {
+    return e.what();
+  }
+}
+
+std::vector<std::string> ShippedScenarios() {
+  std::vector<std::string> paths;
+  for (const auto& e : std::filesystem::directory_iterator(kDir)) paths.push_back(e.path().string());
+  std::sort(paths.begin(), paths.end());
+  EXPECT_EQ(paths.size(), 3u);
+  return paths;
+}
+
+TEST(ScenarioLoaderCorruption, TruncationsAndByteFlipsAreRejectedNamingTheFileOrLoadValidScenarios) {
+  std::mt19937 rng(6);
+  static const char kBytes[] = "0123456789.-+eEnaif{}:# \n\"xyz";
+  int accepted = 0, rejected = 0;
+  for (const std::string& path : ShippedScenarios()) {
+    const std::string text = ReadFileToString(path);
+    for (int i = 0; i < 300; ++i) {
+      std::string corrupt = text;
+      if (i < 100) {
+        corrupt.resize(rng() % text.size());
+      } else {
+        for (int f = 0, n = 1 + static_cast<int>(rng() % 3); f < n; ++f) {
+          const std::size_t at = rng() % corrupt.size();
+          corrupt[at] = i % 2 ? kBytes[rng() % (sizeof(kBytes) - 1)] : static_cast<char>(rng() & 0xff);
+        }
+      }
+      const std::string message = LoadOrMessage(corrupt, "bad.pbtxt");
+      if (message.empty()) {
+        ++accepted;
+      } else {
+        ++rejected;
+        ASSERT_EQ(message.rfind("bad.pbtxt:", 0), 0u) << message;
+      }
+    }
+  }
+  EXPECT_EQ(accepted + rejected, 900);
+  EXPECT_GT(rejected, 300);
+  std::printf("scenario corruptions: %d accepted (valid), %d rejected\n", accepted, rejected);
+}
+
+TEST(ScenarioLoaderCorruption, EveryNumberMadeNonFiniteIsRejectedNamingTheFileAndLine) {
+  const std::regex number(R"(:\s*(-?[0-9][0-9.eE+-]*))");
+  int replaced = 0;
+  for (const std::string& path : ShippedScenarios()) {
+    const std::string text = ReadFileToString(path);
+    std::size_t line_begin = 0;
+    for (int line = 1; line_begin < text.size(); ++line) {
+      std::size_t line_end = text.find('\n', line_begin);
+      if (line_end == std::string::npos) line_end = text.size();
+      // the line up to its comment, with string contents blanked (a description may hold "V.A: 300 N")
+      std::string code = text.substr(line_begin, line_end - line_begin);
+      bool quoted = false;
+      for (std::size_t c = 0; c < code.size(); ++c) {
+        if (code[c] == '"') quoted = !quoted;
+        if (!quoted && code[c] == '#') {
+          code.resize(c);
+          break;
+        }
+        if (quoted && code[c] != '"') code[c] = ' ';
+      }
+      for (std::sregex_iterator it(code.begin(), code.end(), number), end; it != end; ++it) {
+        for (const char* bad : {"nan", "inf", "-inf"}) {
+          std::string corrupt = text;
+          corrupt.replace(line_begin + it->position(1), it->length(1), bad);
+          const std::string message = LoadOrMessage(corrupt, "nan.pbtxt");
+          ASSERT_EQ(message.rfind("nan.pbtxt:" + std::to_string(line) + ":", 0), 0u)
+              << path << ":" << line << " " << bad << ": '" << message << "'";
+          ++replaced;
+        }
+      }
+      line_begin = line_end + 1;
+    }
+  }
+  EXPECT_GT(replaced, 60);
 }
 
 }  // namespace

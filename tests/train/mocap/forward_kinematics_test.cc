@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -16,20 +15,7 @@
 #include "gaitsynth/train/mocap/amc_parser.h"
 #include "gaitsynth/train/mocap/asf_parser.h"
 #include "mocap_test_util.h"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"  // free() in the replacement deletes below
-
-// Counts heap allocations, to prove ForwardKinematicsModel::ComputeFrame allocates nothing.
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "testing/allocation_counter.h"
 
 namespace gaitsynth::train {
 namespace {
@@ -394,15 +380,17 @@ TEST(ForwardKinematics, ComputeFrameDoesNotAllocate) {
   const ForwardKinematicsModel model(s);
   std::vector<Vector3d> positions(model.num_joints());
   std::vector<Matrix3d> rotations(model.num_joints());
-  const long before = g_allocations.load();
-  for (int f = 0; f < m.num_frames; ++f) {
-    model.ComputeFrame(m.FrameValues(f), m.RadiansPerUnit(), positions.data(), rotations.data());
-  }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  // counted by testing/allocation_counter.h (malloc and operator new; the sanitizer's hooks under ASan)
+  const long n = gaitsynth::testing::AllocationsDuring([&] {
+    for (int f = 0; f < m.num_frames; ++f) {
+      model.ComputeFrame(m.FrameValues(f), m.RadiansPerUnit(), positions.data(), rotations.data());
+    }
+  });
+  EXPECT_EQ(n, 0);
   // negative control: the whole-trial function allocates its output, and the counter sees it
-  const long before_all = g_allocations.load();
-  const JointTrajectories t = ComputeForwardKinematics(s, m);
-  EXPECT_GT(g_allocations.load() - before_all, m.num_frames);
+  JointTrajectories t;
+  const long n_all = gaitsynth::testing::AllocationsDuring([&] { t = ComputeForwardKinematics(s, m); });
+  EXPECT_GT(n_all, m.num_frames);
   EXPECT_EQ(positions, t.positions.back());
   // the rotations are proper: R^T R = I, det R = 1 (measured 1.0e-15 and 2.2e-16)
   for (const Matrix3d& r : rotations) {

@@ -130,7 +130,8 @@ EmWorkspace::EmWorkspace(const Eigen::MatrixXd& data, int components, int thread
   w.l.assign(k * d * d, 0.0);
   w.inv_diag.assign(k * d, 0.0);
   w.log_const.assign(k, 0.0);
-  w.llt = Eigen::LLT<Eigen::MatrixXd>(d);
+  // factor of size d, allocated here (compute() on an identity; assigning LLT(d) copies its uninitialized info, UBSan)
+  w.llt.compute(Eigen::MatrixXd::Identity(d, d));
   w.covariance = Eigen::MatrixXd::Zero(d, d);
   w.slots.assign(static_cast<std::size_t>(w.blocks) * w.slot_size, 0.0);
   w.totals.assign(static_cast<std::size_t>(k) * w.stat_count, 0.0);

@@ -443,8 +443,9 @@ class AsfParser {
       Fail(origin_, line_, std::string("expected '") + missing + "' in the bone block begun at line " +
                                std::to_string(bone.line));
     }
-    // Acclaim directions are unit vectors; a zero one is only meaningful for a zero length
-    const double norm = bone.direction.norm();
+    // Acclaim directions are unit vectors; a zero one is only meaningful for a zero length. stableNorm: a
+    // direction like (1e200, 1e200, 0) overflowed norm() to inf and became the zero vector (fuzz finding)
+    const double norm = bone.direction.stableNorm();
     if (norm > 0.0) {
       bone.direction /= norm;
     } else if (bone.length != 0.0) {
