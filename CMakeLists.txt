@@ -117,8 +117,10 @@ gaitsynth_add_module(runtime sim DEPS gaitsynth_runtime_planner Threads::Threads
 gaitsynth_add_module(train mocap DEPS gaitsynth_runtime_core)
 gaitsynth_add_module(train gait DEPS gaitsynth_train_mocap PRIVATE_DEPS Ceres::ceres)
 gaitsynth_add_module(train gmm DEPS gaitsynth_runtime_core Threads::Threads)
+gaitsynth_add_module(train bvh DEPS gaitsynth_train_mocap PRIVATE_DEPS assimp::assimp)    # BVH import (issue 7)
+gaitsynth_add_module(train gltf DEPS gaitsynth_runtime_sim PRIVATE_DEPS assimp::assimp)   # glTF export (issue 7)
 gaitsynth_add_module(train trainer DEPS gaitsynth_train_gait gaitsynth_train_gmm gaitsynth_runtime_artifact
-  PRIVATE_DEPS gaitsynth_proto)
+  gaitsynth_train_bvh PRIVATE_DEPS gaitsynth_proto)
 if(TARGET gaitsynth_train_trainer)
   target_compile_definitions(gaitsynth_train_trainer PRIVATE GAITSYNTH_VERSION="${PROJECT_VERSION}")
 endif()
@@ -164,3 +166,71 @@ if(GAITSYNTH_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
 endif()
+
+# ==== fuzzing (issue 6): libFuzzer harnesses with clang, else their regression replays as tests (fuzz/) ====
+option(GAITSYNTH_BUILD_FUZZERS "Build the libFuzzer harnesses of the file loaders (clang only)" OFF)
+add_subdirectory(fuzz)
+# ==== end of fuzzing ====
+
+# ==== install, package export and Python bindings (issue 7) ====
+# `cmake --install` puts headers, the static libraries, the tools, the default config/model and gaitsynthConfig.cmake
+# under the prefix; a controller does find_package(gaitsynth REQUIRED) and links gaitsynth::runtime (see
+# cmake/gaitsynthConfig.cmake.in, examples/controller, tools/ci_install_example.sh).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(GAITSYNTH_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/gaitsynth)
+set(GAITSYNTH_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/gaitsynth)
+
+# exported names drop the gaitsynth_ prefix: gaitsynth::runtime, gaitsynth::runtime_kmp, gaitsynth::proto, ...
+foreach(tgt IN LISTS GAITSYNTH_RUNTIME_MODULES GAITSYNTH_TRAIN_MODULES ITEMS gaitsynth_proto gaitsynth_runtime
+        gaitsynth_train)
+  string(REGEX REPLACE "^gaitsynth_" "" export_name ${tgt})
+  set_target_properties(${tgt} PROPERTIES EXPORT_NAME ${export_name})
+endforeach()
+
+install(DIRECTORY runtime/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS gaitsynth_proto ${GAITSYNTH_RUNTIME_MODULES} gaitsynth_runtime gaitsynth
+  EXPORT gaitsynthRuntimeTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT gaitsynthRuntimeTargets NAMESPACE gaitsynth:: DESTINATION ${GAITSYNTH_INSTALL_CMAKEDIR})
+# train needs every train module (Ceres, assimp come in through find_package in the config file)
+if(TARGET gaitsynth-train)
+  install(DIRECTORY train/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS ${GAITSYNTH_TRAIN_MODULES} gaitsynth_train gaitsynth-train
+    EXPORT gaitsynthTrainTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(EXPORT gaitsynthTrainTargets NAMESPACE gaitsynth:: DESTINATION ${GAITSYNTH_INSTALL_CMAKEDIR})
+endif()
+install(FILES artifacts/config/comanplus.pbtxt DESTINATION ${GAITSYNTH_INSTALL_DATADIR}/config)
+install(FILES artifacts/swing_kmp.pb DESTINATION ${GAITSYNTH_INSTALL_DATADIR})
+install(DIRECTORY artifacts/scenarios/ DESTINATION ${GAITSYNTH_INSTALL_DATADIR}/scenarios FILES_MATCHING PATTERN "*.pbtxt")
+
+configure_package_config_file(cmake/gaitsynthConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gaitsynthConfig.cmake
+  INSTALL_DESTINATION ${GAITSYNTH_INSTALL_CMAKEDIR}
+  PATH_VARS GAITSYNTH_INSTALL_DATADIR)
+# 0.x: a minor version may break the API
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gaitsynthConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gaitsynthConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/gaitsynthConfigVersion.cmake
+  DESTINATION ${GAITSYNTH_INSTALL_CMAKEDIR})
+
+# Python bindings (python/, pybind11 from Debian's pybind11-dev); Debian's /usr/bin/python3 has numpy + matplotlib,
+# a pyenv python3 earlier on PATH usually not: pass -DPython3_EXECUTABLE=... to use another one.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the gaitsynth bindings and tests")
+endif()
+find_package(Python3 3.8 COMPONENTS Interpreter Development.Module NumPy QUIET)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(Python3_FOUND AND pybind11_FOUND AND TARGET gaitsynth-train)
+  set(GAITSYNTH_PYTHON_DEFAULT ON)
+else()
+  set(GAITSYNTH_PYTHON_DEFAULT OFF)
+endif()
+option(GAITSYNTH_BUILD_PYTHON "Build the gaitsynth Python module (pybind11)" ${GAITSYNTH_PYTHON_DEFAULT})
+if(GAITSYNTH_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+# ==== end of install, package export and Python bindings ====

@@ -4,7 +4,8 @@ set -euo pipefail
 pkgs=(cmake g++ make pkg-config curl ca-certificates
       libeigen3-dev libceres-dev libassimp-dev libprotobuf-dev protobuf-compiler libnlopt-cxx-dev
       libgtest-dev libgmock-dev libbenchmark-dev
-      python3 python3-numpy python3-matplotlib)
+      clang libclang-rt-14-dev
+      python3 python3-dev python3-numpy python3-matplotlib pybind11-dev time)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -57,6 +57,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("stem")
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--json", help="also write the results to this JSON file (bench/run_all.sh reads it)")
     args = ap.parse_args()
     x, init, ours = load(args.stem)
     n, d = x.shape
@@ -90,6 +91,11 @@ def main():
     print(f"  fit() per-iteration slope:           {slope * 1e3:.1f} ms")
     print(f"  mean log-likelihood after 10 iterations: sklearn {lls[10]:.12f}, ours {ll_ours[10]:.12f}")
     print(f"  largest difference over iterations 0..10: {diff:.3e}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"n": n, "d": d, "components": len(init["priors"]), "iteration_median_s": step,
+                       "fit_slope_s": slope, "ll_sklearn_10": lls[10], "ll_ours_10": ll_ours[10],
+                       "ll_max_difference": diff}, f, indent=1)
     return 0 if diff < 1e-8 else 1
 
 

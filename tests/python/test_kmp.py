@@ -1,0 +1,99 @@
+"""KMP adaptation and query, and the timed swing, from Python (gaitsynth.Kmp, gaitsynth.SwingTrajectory)."""
+import unittest
+
+import numpy as np
+
+import gaitsynth as gs
+from gaitsynth_testing import MODEL, run_tool_json
+
+
+class KmpTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.model = gs.load_model(MODEL)
+        cls.kmp = gs.Kmp(cls.model)
+
+    def test_adapted_mean_passes_through_the_desired_points(self):
+        via = np.array([0.01, 0.25, 0.10])
+        end = np.array([0.15, 0.18, 0.0])
+        points = [gs.desired_point(0.5, via), gs.desired_point(1.0, end, dp_ds=np.zeros(3))]
+        pos, vel = self.kmp.query([0.5, 1.0], points)
+        # measured misses: via 2.3e-6 m, end 8.1e-5 m and 3.5e-5 m per unit phase (at the phase boundary, variance
+        # 1e-10 against the reference's ~1e-5, kmp.h); tolerances about 10x
+        np.testing.assert_allclose(pos[0], via, rtol=0, atol=2.5e-5)
+        np.testing.assert_allclose(pos[1], end, rtol=0, atol=1e-3)
+        np.testing.assert_allclose(vel[1], 0.0, rtol=0, atol=5e-4)
+        # the un-adapted model does not pass there: the adaptation did the work
+        base, _ = self.kmp.query([0.5])
+        self.assertGreater(np.abs(base[0] - via).max(), 0.01)
+
+    def test_desired_point_shrinks_the_covariance_there(self):
+        free = self.kmp.covariance([0.5])[0]
+        pinned = self.kmp.covariance([0.5], [gs.desired_point(0.5, [0.0, 0.2, 0.08])])[0]
+        np.testing.assert_allclose(pinned, pinned.T, atol=1e-15)
+        self.assertGreater(np.linalg.eigvalsh(free).min(), 0.0)
+        self.assertLess(np.trace(pinned[:3, :3]), 1e-3 * np.trace(free[:3, :3]))
+
+    def test_velocity_is_the_phase_derivative_of_the_position(self):
+        # independent check of the analytic kernel derivatives: central differences of the mean position
+        s = np.linspace(0.1, 0.9, 9)
+        h = 1e-5
+        pos_p, _ = self.kmp.query(s + h)
+        pos_m, _ = self.kmp.query(s - h)
+        _, vel = self.kmp.query(s)
+        # difference error ~h^2 |p'''| ~ 1e-8; tolerance 1e-6 m per unit phase
+        np.testing.assert_allclose((pos_p - pos_m) / (2 * h), vel, atol=1e-6)
+
+    def test_swing_matches_the_kmp_tool(self):
+        T = 0.56
+        args = ["kmp", "--model", MODEL, "--duration", str(T), "--via", "0.5,0.0,0.23,0.08",
+                "--end", "0.12,0.2,0", "--samples", "15", "--json"]
+        js = run_tool_json(args)
+        start, _ = self.kmp.query([0.0])  # the tool's default start: the model's mean at phase 0, at rest
+        swing = gs.SwingTrajectory(self.kmp)
+        swing.start(T, start[0], np.zeros(3), end_position=[0.12, 0.2, 0.0], via_position=[0.0, 0.23, 0.08])
+        t = np.array([s["t"] for s in js["samples"]])
+        pos, vel = swing.evaluate(t)
+        cov = swing.evaluate_covariance(t)
+        # the tool prints 9 significant digits
+        np.testing.assert_allclose(pos, np.array([s["pos"] for s in js["samples"]]), rtol=0, atol=1e-8)
+        np.testing.assert_allclose(vel, np.array([s["vel"] for s in js["samples"]]), rtol=0, atol=1e-7)
+        np.testing.assert_allclose(cov.reshape(len(t), 36), np.array([s["cov"] for s in js["samples"]]),
+                                   rtol=1e-8, atol=1e-20)
+        self.assertAlmostEqual(swing.duration, T)
+        self.assertAlmostEqual(swing.phase(T / 2), 0.5)
+
+    def test_replan_keeps_position_and_velocity_continuous(self):
+        swing = gs.SwingTrajectory(self.kmp)
+        start, _ = self.kmp.query([0.0])
+        swing.start(0.56, start[0], np.zeros(3), end_position=[0.1, 0.206, 0.0], via_position=[0.0, 0.206, 0.07])
+        t_now = 0.2
+        p0, v0 = swing.evaluate([t_now])
+        swing.replan(t_now, 0.5, p0[0], v0[0], end_position=[0.18, 0.15, 0.0])
+        p1, v1 = swing.evaluate([t_now])
+        # README: measured <= 1e-10 m
+        np.testing.assert_allclose(p1, p0, atol=1e-9)
+        np.testing.assert_allclose(v1, v0, atol=1e-7)
+        p_end, _ = swing.evaluate([0.5])
+        # the new landing point is reached: measured miss 1.3e-4 m, tolerance 10x
+        np.testing.assert_allclose(p_end[0], [0.18, 0.15, 0.0], rtol=0, atol=1.5e-3)
+
+    def test_invalid_desired_points_raise(self):
+        with self.assertRaises(gs.Error) as cm:
+            self.kmp.query([0.5], [gs.desired_point(1.5, [0.0, 0.2, 0.07])])
+        self.assertIn("phase_out_of_range", str(cm.exception))
+        with self.assertRaises(gs.Error) as cm:
+            self.kmp.query([0.5], [gs.desired_point(0.5, [np.nan, 0.2, 0.07])])
+        self.assertIn("non_finite_input", str(cm.exception))
+        too_many = [gs.desired_point(0.1 * (i + 1), [0.0, 0.2, 0.05]) for i in range(gs.MAX_DESIRED_POINTS + 1)]
+        with self.assertRaises(gs.Error) as cm:
+            self.kmp.query([0.5], too_many)
+        self.assertIn("too_many_points", str(cm.exception))
+        swing = gs.SwingTrajectory(self.kmp)
+        with self.assertRaises(gs.Error) as cm:
+            swing.start(-1.0, [0, 0, 0], [0, 0, 0], end_position=[0.1, 0.2, 0])
+        self.assertIn("invalid_duration", str(cm.exception))
+
+
+if __name__ == "__main__":
+    unittest.main()
