@@ -56,6 +56,32 @@ lip::LipState Propagate(const lip::LipState& x, const Eigen::Vector2d& p, double
 // Tolerance of time comparisons against the tick clock (s).
 constexpr double kTimeEpsilon = 1e-9;
 
+// An axis-aligned CoP box (Table V, support frame offsets added): x in [lo.x, hi.x], y in [lo.y, hi.y].
+struct Box {
+  Eigen::Vector2d lo, hi;
+};
+
+// True if p lies in the convex hull of boxes a and b: some l in [0, 1] with p in (1 - l) a + l b, which is the box
+// with bounds (1 - l) lo_a + l lo_b, (1 - l) hi_a + l hi_b; each bound is linear in l, so l is an interval.
+bool InHull(const Box& a, const Box& b, const Eigen::Vector2d& p) {
+  double l_lo = 0.0, l_hi = 1.0;
+  // the constraint k l <= r
+  auto constrain = [&l_lo, &l_hi](double k, double r) {
+    if (std::abs(k) < 1e-15) {
+      if (r < 0.0) l_hi = -1.0;  // infeasible
+    } else if (k > 0.0) {
+      l_hi = std::min(l_hi, r / k);
+    } else {
+      l_lo = std::max(l_lo, r / k);
+    }
+  };
+  for (int i = 0; i < 2; ++i) {
+    constrain(b.lo[i] - a.lo[i], p[i] - a.lo[i]);     // lo(l) <= p
+    constrain(a.hi[i] - b.hi[i], a.hi[i] - p[i]);     // hi(l) >= p
+  }
+  return l_lo <= l_hi;
+}
+
 }  // namespace
 
 const char* ToString(PlannerStatus status) noexcept {
@@ -111,6 +137,9 @@ bool SensorFaultOptions::Validate(std::string* error) const {
     return fail("freeze_velocity_threshold", freeze_velocity_threshold, "in (0, 10]");
   }
   if (!(cop_tolerance >= 0.0 && cop_tolerance <= 0.1)) return fail("cop_tolerance", cop_tolerance, "in [0, 0.1]");
+  if (!(gap_confirm_ticks >= 1 && gap_confirm_ticks <= 1000)) {
+    return fail("gap_confirm_ticks", gap_confirm_ticks, "in [1, 1000]");
+  }
   return true;
 }
 
@@ -207,8 +236,9 @@ void Planner::Reset(double t0) noexcept {
   cop_applied_ = out_.cop_reference;
   last_valid_t_ = t0;
   have_sample_ = false;
-  repeats_ = 0;
   frozen_ = false;
+  gap_ticks_ = 0;
+  gap_t_ = t0;
   out_.com_position_used = ref.com_position;
   out_.com_velocity_used = ref.com_velocity;
   out_.cop_used = cop_applied_;
@@ -238,30 +268,39 @@ bool Planner::FilterInput(const PlannerInput& in, PlannerInput* used, PlannerSta
   std::uint32_t bits = 0;
   const LoopOptions& l = options_.planner;
   // time stamps that cannot be used: rejected, the previous output held
+  bool gap = false;
   if (!std::isfinite(in.t)) {
     bits = kFaultNonFiniteTime;
   } else if (in.t < t_last_ - kTimeEpsilon) {
     bits = kFaultTimeBackwards;
   } else if (in.t - t_last_ > l.max_tick_interval_s) {
+    // a gap: re-anchored on the gap_confirm_ticks-th consecutive tick beyond it (non-decreasing stamps)
+    if (gap_ticks_ > 0 && in.t < gap_t_ - kTimeEpsilon) gap_ticks_ = 0;
+    ++gap_ticks_;
+    gap_t_ = in.t;
+    gap = gap_ticks_ >= faults_.gap_confirm_ticks;
     bits = kFaultTimeGap;
   }
   out_.faults = bits;
-  if (bits != 0) {
+  if (bits != 0 && !gap) {
+    if (bits != kFaultTimeGap) gap_ticks_ = 0;  // consecutive: another rejection ends the run
     *status = bits == kFaultNonFiniteTime ? PlannerStatus::kRejectedNonFinite : PlannerStatus::kRejectedTime;
     return false;
   }
-  // the actual period (reported when off nominal; every duration below uses it)
+  gap_ticks_ = 0;
+  // the actual period (reported when off nominal, unless a gap; every duration below uses it)
   const double dt = std::max(in.t - t_last_, 0.0);
   if (started_ && dt <= kTimeEpsilon) {
     bits |= kFaultDuplicateTime;
-  } else if (started_ && std::abs(dt - faults_.nominal_tick_s) > faults_.tick_jitter_tolerance_s) {
+  } else if (!gap && started_ && std::abs(dt - faults_.nominal_tick_s) > faults_.tick_jitter_tolerance_s) {
     bits |= kFaultTickJitter;
   }
 
   // LIP prediction (eq. 3) of the estimate used at the previous tick, with the CoP reference applied since
   lip::LipState prediction = Propagate(estimate_, cop_applied_, omega_, dt);
-  // a run of repeated samples: its own prediction from the first occurrence advances on every tick of the run
-  if (repeats_ > 0) repeat_prediction_ = Propagate(repeat_prediction_, cop_applied_, omega_, dt);
+  // the prediction from the first occurrence of the stored sample advances on every accepted tick since, with
+  // the CoP applied over that interval (a run interrupted by a step switch sees each foot's CoP)
+  if (have_sample_) repeat_prediction_ = Propagate(repeat_prediction_, cop_applied_, omega_, dt);
   bool predicted = false;
   if (!Finite(in.com_position) || !Finite(in.com_velocity)) {
     bits |= kFaultNonFiniteCom;
@@ -276,20 +315,14 @@ bool Planner::FilterInput(const PlannerInput& in, PlannerInput* used, PlannerSta
     const bool repeated = have_sample_ && (in.com_position - sample_c_).cwiseAbs().maxCoeff() <= tol &&
                           (in.com_velocity - sample_cdot_).cwiseAbs().maxCoeff() <= tol;
     if (!repeated) {
-      repeats_ = 0;
       frozen_ = false;
       sample_c_ = in.com_position;
       sample_cdot_ = in.com_velocity;
       sample_t_ = in.t;
       have_sample_ = true;
+      repeat_prediction_.x = {sample_c_.x(), sample_cdot_.x()};
+      repeat_prediction_.y = {sample_c_.y(), sample_cdot_.y()};
     } else if (dt > kTimeEpsilon) {
-      if (repeats_ == 0) {
-        lip::LipState first;
-        first.x = {sample_c_.x(), sample_cdot_.x()};
-        first.y = {sample_c_.y(), sample_cdot_.y()};
-        repeat_prediction_ = Propagate(first, cop_applied_, omega_, in.t - sample_t_);
-      }
-      ++repeats_;
       const double dc = std::max(std::abs(repeat_prediction_.x.c - sample_c_.x()),
                                  std::abs(repeat_prediction_.y.c - sample_c_.y()));
       const double dv = std::max(std::abs(repeat_prediction_.x.cdot - sample_cdot_.x()),
@@ -328,14 +361,43 @@ bool Planner::FilterInput(const PlannerInput& in, PlannerInput* used, PlannerSta
     p = cop_applied_;
   }
   const qcqp::QcqpOptions& q = options_.qcqp;
-  const bool mirror = plan_.SupportLegOf(step_) == SupportLeg::kRight && q.mirror_p_y_for_right_support;
-  const double py_lo = mirror ? -q.p_y_max : q.p_y_min, py_hi = mirror ? -q.p_y_min : q.p_y_max;
-  const Eigen::Vector2d local = p - d_;
   const double ct = faults_.cop_tolerance;
-  if (local.x() < q.p_x_min - ct || local.x() > q.p_x_max + ct || local.y() < py_lo - ct || local.y() > py_hi + ct) {
-    bits |= kFaultCopOutsidePolygon;
-    p = d_ + Eigen::Vector2d(std::clamp(local.x(), q.p_x_min, q.p_x_max), std::clamp(local.y(), py_lo, py_hi));
+  // the box of the support foot at d of step i, world frame, grown by g
+  auto box_of = [this, &q](const Eigen::Vector2d& d, int i, double g) {
+    const bool mirror = plan_.SupportLegOf(i) == SupportLeg::kRight && q.mirror_p_y_for_right_support;
+    Box b;
+    b.lo = d + Eigen::Vector2d(q.p_x_min - g, (mirror ? -q.p_y_max : q.p_y_min) - g);
+    b.hi = d + Eigen::Vector2d(q.p_x_max + g, (mirror ? -q.p_y_min : q.p_y_max) + g);
+    return b;
+  };
+  // Deviation (not in the paper): in double support (before this step's lift-off, after its touchdown, and on
+  // the tick of a switch, which FilterInput sees before SwitchStep) both feet carry weight and a real CoP moves
+  // from one to the other with a tracking lag: a reading anywhere in the convex hull of the two feet's boxes is
+  // physical, only one outside it is flagged. The CoP handed on is clamped onto the box of the foot the QCQP
+  // solves in: at a switch the NEW support foot (the old foot's CoP would be ~ -s there, far outside the box
+  // the QCQP assumes); on the other ticks the current support foot.
+  const bool switching = SwitchDue(in.t);
+  const double t_e = in.t - step_start_;
+  const bool landed = swing_started_ && t_e >= touchdown_ - kTimeEpsilon;
+  const Eigen::Vector2d d_sup = switching ? Landing() : d_;
+  const int i_sup = switching ? step_ + 1 : step_;
+  bool double_support = true;
+  Eigen::Vector2d d_other = d_;
+  int i_other = step_;
+  if (switching) {
+    d_other = d_, i_other = step_;                       // the old support foot
+  } else if (!swing_started_) {
+    d_other = d_prev_, i_other = step_ - 1;              // the swing foot before lift-off
+  } else if (landed) {
+    d_other = planned_landing_, i_other = step_ + 1;     // the swing foot after touchdown
+  } else {
+    double_support = false;
   }
+  const Box tight = box_of(d_sup, i_sup, 0.0), grown = box_of(d_sup, i_sup, ct);
+  const bool inside = double_support ? InHull(grown, box_of(d_other, i_other, ct), p)
+                                     : (p.array() >= grown.lo.array()).all() && (p.array() <= grown.hi.array()).all();
+  if (!inside) bits |= kFaultCopOutsidePolygon;
+  if (!inside || double_support) p = p.cwiseMax(tight.lo).cwiseMin(tight.hi);
   used->cop = p;
 
   out_.faults = bits;
@@ -396,8 +458,7 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
 
   // step switch when t_e reaches the optimized T (never before the swing foot's touchdown)
   double t_e = in.t - step_start_;
-  const double T_switch = std::max(solution_.T, touchdown_);
-  if (started_ && t_e >= T_switch - options_.planner.switch_time_tolerance_s) {
+  if (SwitchDue(in.t)) {
     SwitchStep(in.t);
     out_.step_switched = true;
     t_e = 0.0;
@@ -421,6 +482,12 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
   FillOutput(in.t, t_e);
   cop_applied_ = out_.cop_reference;  // what the controller applies until the next tick
   *output = out_;
+}
+
+bool Planner::SwitchDue(double t) const noexcept {
+  // t_e reaches the optimized T (never before the swing foot's touchdown)
+  const double T_switch = std::max(solution_.T, touchdown_);
+  return started_ && t - step_start_ >= T_switch - options_.planner.switch_time_tolerance_s;
 }
 
 void Planner::SwitchStep(double t) noexcept {
@@ -542,10 +609,26 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
     s.swing_x = s_planned.x();
     s.swing_y = s_planned.y();
   }
-  // any status of the solver is acceptable; an unusable solution (non-finite, T <= 0) keeps the previous one
+  // any status of the solver is acceptable; an unusable solution (non-finite, T <= 0) keeps the previous one,
+  // and with it the previous summary (qcqp_summary describes the solution in use) and, as the warm start, the
+  // previous solution if it is of this step (else none: it is in the old support frame)
   const qcqp::QcqpSolution previous = solution_;
+  const qcqp::QcqpSummary previous_summary = out_.qcqp_summary;
+  const bool previous_of_this_step = !out_.step_switched && started_ && out_.num_solves > 0;
   solver_.Solve(s, &solution_, &out_.qcqp_summary);
-  if (!Usable(solution_)) solution_ = previous;
+  if (!Usable(solution_)) {
+    solution_ = previous;
+    out_.qcqp_summary = previous_summary;
+    ++out_.num_discarded_solves;
+    if (previous_of_this_step) {
+      solver_.SetWarmStart(previous, s.support_leg, t_e_at_solve_);
+    } else {
+      solver_.ResetWarmStart();
+    }
+    t_last_solve_ = in.t;
+    out_.solved = false;
+    return;
+  }
   state_at_solve_.x = {s.c_x, s.cdot_x};
   state_at_solve_.y = {s.c_y, s.cdot_y};
   t_e_at_solve_ = t_e;

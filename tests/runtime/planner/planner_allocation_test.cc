@@ -26,7 +26,11 @@ TEST(PlannerAllocation, CounterSeesDeliberateAllocations) {
     delete v;
   });
   EXPECT_GE(n, 2);
-  n = AllocationsDuring([] { free(malloc(64)); });
+  // volatile: gcc removes a free(malloc(n)) pair, which the ASan build then would not see
+  n = AllocationsDuring([] {
+    void* volatile p = malloc(64);
+    free(p);
+  });
   EXPECT_EQ(n, 1);
   n = AllocationsDuring([] {
     Eigen::MatrixXd m = Eigen::MatrixXd::Random(20, 20);
@@ -95,11 +99,14 @@ TEST(PlannerAllocation, TickAllocatesNothingOnTheSensorFaultPaths) {
     if (j % 11 == 2) in->cop.y() = nan;
     if (j == 400) in->t -= 0.004;  // backwards
     if (j == 450) in->t = last_stamp;  // duplicate
-    if (j == 500) in->t += 1.0;    // gap
+    if (j == 500) in->t += 1.0;    // a single future stamp (rejected)
     if (j == 550) in->t = nan;
     if (std::isfinite(in->t) && in->t >= last_stamp && in->t < last_stamp + 0.5) last_stamp = in->t;
   };
-  const testing::FaultLoop::Period period = [](long k) { return 0.001 + 0.003 * ((k * 7919) % 1000) / 1000.0; };
+  // jittered periods, and a real 0.3 s gap (re-anchored on the second tick after it)
+  const testing::FaultLoop::Period period = [](long k) {
+    return k % 700 == 600 ? 0.3 : 0.001 + 0.003 * ((k * 7919) % 1000) / 1000.0;
+  };
   testing::FaultLoop warm(&planner);
   warm.Run(1400, corrupt, nullptr, period);
   planner.Reset(0.0);
@@ -110,6 +117,7 @@ TEST(PlannerAllocation, TickAllocatesNothingOnTheSensorFaultPaths) {
   const std::uint32_t all = (1u << kNumSensorFaults) - 1;
   EXPECT_EQ(o.faults_seen, all);  // every path was taken
   EXPECT_GT(o.num_degraded_ticks, 0);
+  EXPECT_GE(o.fault_ticks[9], 12);  // kFaultTimeGap: 6 gaps x (rejected + re-anchored) + 6 future stamps
   EXPECT_GE(o.step_index, 8);
 }
 

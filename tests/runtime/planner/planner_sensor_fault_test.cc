@@ -73,7 +73,7 @@ TEST(PlannerSensorFaults, NanComBurstIsReplacedByTheLipPredictionAndReported) {
   }
   // bound 10x the measured
   std::printf("NaN burst: largest prediction error %.3g\n", worst);
-  EXPECT_LT(worst, 1e-15);  // measured 6.9e-17 (NaN burst), 1.4e-17 m (frozen): bound 10x
+  EXPECT_LT(worst, 1e-15);  // measured 6.9e-17 (NaN burst), 4.2e-17 m (frozen): bound 10x
   EXPECT_EQ(records[550].output.status, PlannerStatus::kOk);
   EXPECT_EQ(records[905].output.faults, static_cast<std::uint32_t>(kFaultNonFiniteCom));
   const PlannerOutput& last = records.back().output;
@@ -155,7 +155,7 @@ TEST(PlannerSensorFaults, FrozenEstimateIsDetectedAgainstTheLipPrediction) {
   }
   // the prediction from the first occurrence tracks the truth (exact LIP here)
   std::printf("frozen estimate: largest prediction error %.3g\n", worst);
-  EXPECT_LT(worst, 1e-15);  // measured 6.9e-17 (NaN burst), 1.4e-17 m (frozen): bound 10x
+  EXPECT_LT(worst, 1e-15);  // measured 4.2e-17 m (frozen), 6.9e-17 (NaN burst): bound 10x
   EXPECT_EQ(records[650].output.status, PlannerStatus::kOk);
   EXPECT_LT(MaxFootholdError(records, planner), 1.5e-12);  // measured 1.5e-13 m
 }
@@ -197,9 +197,9 @@ TEST(PlannerSensorFaults, CopOutsideTheSupportPolygonIsClampedAndNonFiniteCopRep
     const PlannerInput& in = records[k].input;
     ASSERT_NE(o.status, PlannerStatus::kRejectedAbsurd);
     ASSERT_FALSE(o.input_rejected);
-    // the CoP used is inside the box of the support foot it was measured under (before a switch on this tick)
-    const Eigen::Vector2d d = o.step_switched ? o.previous_footstep : o.support_foot;
-    const bool right = (o.support_leg == SupportLeg::kRight) != o.step_switched;
+    // the CoP used is inside the box of the support foot the QCQP solves in (after a switch on this tick)
+    const Eigen::Vector2d d = o.support_foot;
+    const bool right = o.support_leg == SupportLeg::kRight;
     const double py_lo = right ? -options.qcqp.p_y_max : options.qcqp.p_y_min;
     const double py_hi = right ? -options.qcqp.p_y_min : options.qcqp.p_y_max;
     const Eigen::Vector2d p = o.cop_used - d;
@@ -212,7 +212,10 @@ TEST(PlannerSensorFaults, CopOutsideTheSupportPolygonIsClampedAndNonFiniteCopRep
       ++replaced;
     }
     if (o.faults & kFaultCopOutsidePolygon) ++clamped;
-    if (in.cop.allFinite() && !(o.faults & kFaultCopOutsidePolygon)) {
+    // unchanged when unflagged, unless in double support (inside the hull of both feet, clamped onto the support)
+    const bool double_support = o.step_switched || o.swing_state != SwingState::kSwinging ||
+                                records[k - 1].output.swing_state != SwingState::kSwinging;  // lift-off tick
+    if (in.cop.allFinite() && !(o.faults & kFaultCopOutsidePolygon) && !double_support) {
       ASSERT_EQ(o.cop_used, in.cop) << k;
     }
   }
@@ -344,6 +347,237 @@ TEST(PlannerSensorFaults, EveryFaultAtOnceKeepsTheReferencesSafe) {
   EXPECT_LT(MaxFootholdError(records, planner), 5e-3);  // measured 4.2e-4 m, bound 10x
 }
 
+// The ticks at which the fault-free closed loop switches the step (the walk is deterministic, and the true-form
+// QCQP does not use the measured CoP, so CoP corruptions do not move them).
+std::vector<long> SwitchTicks(const PlannerOptions& options, int ticks) {
+  Planner planner(options, SyntheticKmp());
+  FaultLoop loop(&planner);
+  std::vector<FaultRecord> records;
+  loop.Run(ticks, nullptr, &records);
+  std::vector<long> switches;
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    if (records[k].output.step_switched) switches.push_back(static_cast<long>(k));
+  }
+  return switches;
+}
+
+// True if p is inside the Table V box of the support foot of output o (mirrored for the right foot), +- tol.
+bool InSupportBox(const PlannerOutput& o, const PlannerOptions& options, const Eigen::Vector2d& p, double tol) {
+  const bool right = o.support_leg == SupportLeg::kRight;
+  const Eigen::Vector2d l = p - o.support_foot;
+  const qcqp::QcqpOptions& q = options.qcqp;
+  const double py_lo = right ? -q.p_y_max : q.p_y_min, py_hi = right ? -q.p_y_min : q.p_y_max;
+  return l.x() >= q.p_x_min - tol && l.x() <= q.p_x_max + tol && l.y() >= py_lo - tol && l.y() <= py_hi + tol;
+}
+
+// The measured CoP follows the applied one with a first-order lag of time constant tau (a force-sensor filter, an
+// ankle that tracks the reference late): after a switch it stays on the old foot for several ticks. tau = 4 ms
+// (a 40 Hz filter): 61 % of the jump is left at the switch tick, 3.7e-7 of it at lift-off 0.05 s later (double
+// support is 0.1 T = 0.05 s here; a reading still off the stance foot in single support is a fault: a CoP
+// cannot be there once the other foot is in the air).
+void RunWithCopLag(Planner* planner, double tau, std::vector<FaultRecord>* records) {
+  FaultLoop loop(planner);
+  Eigen::Vector2d lag = planner->ReferenceStateAt(0.0).cop;
+  const double a = 1.0 - std::exp(-kTickPeriod / tau);
+  loop.Run(6 * 350, [&](long, PlannerInput* in) {
+    lag += a * (in->cop - lag);  // in->cop: the CoP reference applied over the last tick
+    in->cop = lag;
+  }, records);
+}
+
+TEST(PlannerSensorFaults, CopLaggingInDoubleSupportIsNotAFaultAndIsHandedOnInTheNewSupportFrame) {
+  // the true form (the default) only: the linearized form drifts sideways by ~0.1 m per step in this loop with
+  // or without a lag, and with the fault policy off as well (measured: 0.15 m off by step 3), a property of that
+  // form here, not of the CoP it is given
+  for (const qcqp::BilinearForm form : {qcqp::BilinearForm::kTrue}) {
+    PlannerOptions options;
+    options.qcqp.bilinear_form = form;
+    std::vector<FaultRecord> records;
+    Planner planner(options, SyntheticKmp());
+    RunWithCopLag(&planner, 0.004, &records);
+    ExpectSafe(records, options);
+    int switches = 0;
+    double worst_outside = 0.0;  // how far the lagging reading was from the support box at a switch
+    for (std::size_t k = 1; k < records.size(); ++k) {
+      const PlannerOutput& o = records[k].output;
+      ASSERT_EQ(o.faults, 0u) << k << " t_e " << o.t_e;
+      ASSERT_EQ(o.status, PlannerStatus::kOk) << k;
+      // what the QCQP got is on the foot it solves for (a reading within cop_tolerance of it is kept as is)
+      ASSERT_TRUE(InSupportBox(o, options, o.cop_used, planner.fault_options().cop_tolerance)) << k;
+      if (o.step_switched) {
+        ++switches;
+        const Eigen::Vector2d l = records[k].input.cop - o.support_foot;
+        worst_outside = std::max(worst_outside, std::abs(l.x()));
+      }
+    }
+    std::printf("CoP lag (form %d): %d switches, the reading was up to %.3f m from the new support foot\n",
+                static_cast<int>(form), switches, worst_outside);
+    EXPECT_GE(switches, 5);
+    EXPECT_GT(worst_outside, 0.05);  // the lag is real: the reading was on the old foot (measured 0.10 m)
+    // the walk is on the plan: the true form does not use the CoP (measured 2.9e-15 m, as without the lag)
+    EXPECT_LT(MaxFootholdError(records, planner), 2e-12);
+  }
+}
+
+TEST(PlannerSensorFaults, CopOutsideBothFeetAtASwitchIsFlaggedAndOneBetweenThemIsNot) {
+  const PlannerOptions options;
+  const std::vector<long> switches = SwitchTicks(options, 5 * 350);
+  ASSERT_GE(switches.size(), 4u);
+  // pass 1: at each switch tick the reading is 0.4 m beside both feet (outside their hull); pass 2: halfway
+  // between the old and the new support foot (inside the hull, outside both boxes)
+  for (int pass = 0; pass < 2; ++pass) {
+    Planner planner(options, SyntheticKmp());
+    FaultLoop loop(&planner);
+    std::vector<FaultRecord> records;
+    loop.Run(5 * 350, [&](long k, PlannerInput* in) {
+      if (std::find(switches.begin(), switches.end(), k) == switches.end()) return;
+      // before this tick: the support foot and the landing it switches to
+      const PlannerOutput& before = planner.last_output();
+      in->cop = pass == 0 ? Eigen::Vector2d(in->cop + Eigen::Vector2d(0.0, 0.4))
+                          : Eigen::Vector2d(0.5 * (before.support_foot + before.next_footstep));
+    }, &records);
+    ExpectSafe(records, options);
+    for (long k : switches) {
+      const PlannerOutput& o = records[k].output;
+      ASSERT_TRUE(o.step_switched) << k;
+      ASSERT_TRUE(InSupportBox(o, options, o.cop_used, 1e-12)) << k;
+      if (pass == 0) {
+        ASSERT_EQ(o.faults, static_cast<std::uint32_t>(kFaultCopOutsidePolygon)) << k;
+        ASSERT_EQ(o.status, PlannerStatus::kFaultCompensated) << k;
+      } else {
+        ASSERT_FALSE(InSupportBox(records[k - 1].output, options, records[k].input.cop, 0.0)) << k;
+        ASSERT_EQ(o.faults, 0u) << k;
+      }
+    }
+    if (pass == 0) {
+      EXPECT_EQ(records.back().output.fault_ticks[5], static_cast<int>(switches.size()));
+    }
+    EXPECT_LT(MaxFootholdError(records, planner), 2e-12);  // the true form: the walk is unchanged
+  }
+}
+
+TEST(PlannerSensorFaults, NanBurstAcrossAStepSwitchKeepsThePredictionExact) {
+  // 50 ticks of NaN CoM centred on the second switch: the prediction crosses the CoP jump from the old foot to
+  // the new one (cop_applied_ is the world-frame reference of each tick, so the jump is followed exactly)
+  const PlannerOptions options;
+  const std::vector<long> switches = SwitchTicks(options, 5 * 350);
+  ASSERT_GE(switches.size(), 2u);
+  const long s = switches[1], k0 = s - 25, k1 = s + 25;
+  Planner planner(options, SyntheticKmp());
+  FaultLoop loop(&planner);
+  std::vector<FaultRecord> records;
+  loop.Run(5 * 350, [&](long k, PlannerInput* in) {
+    if (k >= k0 && k < k1) in->com_position.y() = kNan;
+  }, &records);
+  ExpectSafe(records, options);
+  ASSERT_TRUE(records[s].output.step_switched);
+  double worst = 0.0;
+  for (long k = k0; k < k1; ++k) {
+    const PlannerOutput& o = records[k].output;
+    ASSERT_EQ(o.status, PlannerStatus::kFaultCompensated) << k;
+    ASSERT_TRUE(o.com_predicted) << k;
+    worst = std::max({worst, (o.com_position_used - records[k].c).cwiseAbs().maxCoeff(),
+                      (o.com_velocity_used - records[k].cdot).cwiseAbs().maxCoeff()});
+  }
+  std::printf("NaN burst across a switch: largest prediction error %.3g\n", worst);
+  // the same bound as within a step: the loop applies the CoP reference exactly, the prediction integrates the
+  // same eq. (3) over the same intervals, only rounding differs: measured 1.7e-16 (3 ulp of the ~0.3-0.6 m world
+  // coordinates there, vs 6.9e-17 within the first step), so the within-step bound 1e-15 is kept (6x)
+  EXPECT_LT(worst, 1e-15);
+  EXPECT_LT(MaxFootholdError(records, planner), 2e-12);
+}
+
+TEST(PlannerSensorFaults, FrozenSampleInterruptedAcrossASwitchIsPredictedWithEachFootsCop) {
+  // the estimator's sample of 10 ticks before a switch, then NaN until 10 ticks after it, then that sample again
+  // (stuck): the prediction from its first occurrence must follow the CoP of the old foot, then of the new one
+  const PlannerOptions options;
+  const std::vector<long> switches = SwitchTicks(options, 5 * 350);
+  ASSERT_GE(switches.size(), 2u);
+  const long s = switches[1], k_first = s - 10, k_back = s + 10, k_end = s + 40;
+  Planner planner(options, SyntheticKmp());
+  FaultLoop loop(&planner);
+  std::vector<FaultRecord> records;
+  Eigen::Vector2d c0, v0;
+  loop.Run(5 * 350, [&](long k, PlannerInput* in) {
+    if (k == k_first) c0 = in->com_position, v0 = in->com_velocity;
+    if (k > k_first && k < k_back) in->com_position.x() = kNan;
+    if (k >= k_back && k < k_end) in->com_position = c0, in->com_velocity = v0;
+  }, &records);
+  ExpectSafe(records, options);
+  double worst = 0.0;
+  for (long k = k_back; k < k_end; ++k) {
+    const PlannerOutput& o = records[k].output;
+    // the prediction moved ~20 ticks x 0.3 mm > 2 mm: frozen from the first repetition
+    ASSERT_TRUE(o.faults & kFaultFrozenEstimate) << k;
+    ASSERT_TRUE(o.com_predicted) << k;
+    EXPECT_NEAR(o.prediction_age_s, (k - k_first) * kTickPeriod, 1e-9);
+    worst = std::max({worst, (o.com_position_used - records[k].c).cwiseAbs().maxCoeff(),
+                      (o.com_velocity_used - records[k].cdot).cwiseAbs().maxCoeff()});
+  }
+  std::printf("frozen across a switch: largest prediction error %.3g\n", worst);
+  // exact up to rounding, as within a step (the old code propagated the whole interval with the new foot's CoP:
+  // an error of omega^2 |s| t^2 / 2 ~ 2 mm after 40 ms); measured 1.7e-16, the same 1e-15 bound (6x)
+  EXPECT_LT(worst, 1e-15);
+  EXPECT_LT(MaxFootholdError(records, planner), 2e-12);
+}
+
+TEST(PlannerSensorFaults, TimeGapIsRejectedOnceThenThePlannerReanchorsAndWalksOn) {
+  // 0.3 s without a tick from t = 1.0 s (the loop holds the last CoP reference over it, like a controller would),
+  // then normal ticks; and a single stamp 1 s in the future at t = 3.0 s
+  const PlannerOptions options;
+  Planner planner(options, SyntheticKmp());
+  FaultLoop loop(&planner);
+  std::vector<FaultRecord> records;
+  loop.Run(6 * 350, [](long k, PlannerInput* in) {
+    if (k == 1350) in->t += 1.0;
+  }, &records, [](long k) { return k == 500 ? 0.3 : kTickPeriod; });
+  ExpectSafe(records, options);
+  // the first tick after the gap: rejected, held (one stamp beyond the gap could be a corrupted one)
+  const PlannerOutput& first = records[501].output;
+  EXPECT_EQ(first.status, PlannerStatus::kRejectedTime);
+  EXPECT_EQ(first.faults, static_cast<std::uint32_t>(kFaultTimeGap));
+  EXPECT_EQ(first.cop_reference, records[500].output.cop_reference);
+  // the second: confirmed, processed on its sample
+  const PlannerOutput& second = records[502].output;
+  EXPECT_EQ(second.status, PlannerStatus::kFaultCompensated);
+  EXPECT_EQ(second.faults, static_cast<std::uint32_t>(kFaultTimeGap));
+  EXPECT_FALSE(second.input_rejected);
+  EXPECT_FALSE(second.com_predicted);
+  EXPECT_NEAR(second.t, records[502].input.t, 0.0);
+  EXPECT_TRUE(second.solved);
+  // afterwards every tick is used; the future stamp alone is rejected
+  for (std::size_t k = 503; k < records.size(); ++k) {
+    const PlannerOutput& o = records[k].output;
+    if (k == 1350) {
+      ASSERT_EQ(o.status, PlannerStatus::kRejectedTime) << k;
+      ASSERT_EQ(o.faults, static_cast<std::uint32_t>(kFaultTimeGap)) << k;
+    } else {
+      ASSERT_FALSE(o.input_rejected) << k;
+      ASSERT_EQ(o.faults & kFaultTimeGap, 0u) << k;
+    }
+  }
+  const PlannerOutput& last = records.back().output;
+  EXPECT_EQ(last.num_rejected, 2);
+  EXPECT_GE(last.step_index, 6);
+  // the 0.3 s of a held CoP let the DCM drift; the planner recovers it: back on the plan (the recovery rule's
+  // 2 cm) within the run
+  const double end_err = (last.support_foot - planner.plan().Footstep(last.step_index)).cwiseAbs().maxCoeff();
+  std::printf("after a 0.3 s gap: foothold off the plan by %.3g m at step %d\n", end_err, last.step_index);
+  EXPECT_LT(end_err, 0.02);
+
+  // with gap_confirm_ticks = 1 the first tick after the gap is used
+  SensorFaultOptions at_once;
+  at_once.gap_confirm_ticks = 1;
+  Planner planner1(options, SyntheticKmp(), SwingSafetyOptions(), at_once);
+  FaultLoop loop1(&planner1);
+  std::vector<FaultRecord> records1;
+  loop1.Run(600, nullptr, &records1, [](long k) { return k == 500 ? 0.3 : kTickPeriod; });
+  EXPECT_EQ(records1[501].output.status, PlannerStatus::kFaultCompensated);
+  EXPECT_EQ(records1[501].output.faults, static_cast<std::uint32_t>(kFaultTimeGap));
+  EXPECT_EQ(records1.back().output.num_rejected, 0);
+  ExpectSafe(records1, options);
+}
+
 TEST(PlannerSensorFaults, DisabledPolicyRejectsAndHoldsAsBefore) {
   SensorFaultOptions off;
   off.enabled = false;
@@ -376,6 +610,10 @@ TEST(PlannerSensorFaults, InvalidFaultOptionsThrowNamingTheField) {
   std::string error;
   EXPECT_FALSE(o.Validate(&error));
   EXPECT_EQ(error, "faults.freeze_velocity_threshold = -1 violates in (0, 10]");
+  o = SensorFaultOptions();
+  o.gap_confirm_ticks = 0;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_EQ(error, "faults.gap_confirm_ticks = 0 violates in [1, 1000]");
   EXPECT_TRUE(SensorFaultOptions().Validate(&error));
   EXPECT_STREQ(SensorFaultName(kFaultFrozenEstimate), "frozen_estimate");
   EXPECT_STREQ(SensorFaultName(1u << 30), "");

@@ -88,6 +88,24 @@ TEST_F(SimulatorFaultTest, RejectAndHoldWithoutTheFaultPolicyDoesWorseUnderNanBu
   EXPECT_FALSE(with.fell);
 }
 
+TEST_F(SimulatorFaultTest, CopTrackingLagAtTheStepSwitchesIsNotAFault) {
+  // the measurement 20 ms late (10 ticks, scenario sensors.delay): after each switch the CoP reading stays on
+  // the old foot for 10 ticks, inside double support (0.1 T >= 50 ms): the hull of both feet, not a fault.
+  // Without pushes: the delayed CoM alone makes the Sec. V-A pushes fall at 10 ms (measured), unrelated to the CoP
+  Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
+  s.sensors.delay = 0.02;
+  const SimResult r = Run(s, SensorFaultModel(), 0.0);
+  EXPECT_FALSE(r.fell);
+  EXPECT_TRUE(r.recovered) << r.recovery_note;
+  EXPECT_GE(r.steps.size(), 13u);
+  // the only fault: at start the delay line repeats the first sample 11 times while the LIP predicts motion
+  // (simulator.cc history), a genuine frozen estimate (measured 7 ticks)
+  EXPECT_EQ(r.faults_seen & ~static_cast<std::uint32_t>(kFaultFrozenEstimate), 0u);
+  EXPECT_LE(r.fault_ticks, 11);
+  EXPECT_EQ(r.rejected_ticks, 0);
+  EXPECT_LT(r.max_footstep_error, 1e-2);  // measured 9.9e-4 m, bound 10x
+}
+
 TEST_F(SimulatorFaultTest, KeepsWalkingThroughFrozenEstimates) {
   const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
   SensorFaultModel m;  // 0.1 s windows at 1 Hz on average (stronger than the "freeze" preset)

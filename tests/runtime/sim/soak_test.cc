@@ -66,11 +66,24 @@ class SoakTest : public ::testing::Test {
 };
 
 TEST_F(SoakTest, OneHourWithRandomPushesBelowHalfTheTolerableForceNeverFallsAndAllocatesNothing) {
-  // the sweep's forces (N, left support, phase 0 / mid-step): 255 forward, 129 backward at phase 0 (README table)
+  // the sweep's forces (N, left support, phase 0 / mid-step): 255 forward, 129 backward at phase 0 (README table).
+  // The sweep is deterministic: its only numerical error is the bisection's resolution SweepOptions::
+  // force_tolerance (2 N), so the values are pinned to that (a larger change is a change of behaviour);
+  // measured 254.88 N and 128.91 N
   const std::vector<double>& f = Tolerable();
   ASSERT_EQ(f.size(), 16u);
-  EXPECT_NEAR(f[0], 255.0, 10.0);
-  EXPECT_NEAR(f[4 * 2], 129.0, 10.0);
+  std::printf("tolerable forces: forward %.2f N, backward %.2f N (phase 0)\n", f[0], f[4 * 2]);
+  const double resolution = SweepOptions().force_tolerance;
+  EXPECT_NEAR(f[0], 255.0, resolution);
+  EXPECT_NEAR(f[4 * 2], 129.0, resolution);
+  // physically: a forward push is met by lengthening the step to s_x_max = 0.2 m (+0.1 m over the nominal), a
+  // backward one by shortening it to s_x_min = -0.05 m (-0.15 m) but from a DCM already moving forward: forward
+  // tolerates more; and every direction tolerates a push and stays inside the bisection's bracket
+  EXPECT_GT(f[0], f[4 * 2]);
+  for (double force : f) {
+    EXPECT_GT(force, 0.0);
+    EXPECT_LT(force, SweepOptions().max_force);
+  }
   Soak soak(walk_, config_, kmp_, model_.conventions.swing_convention, Options(3600.0));
   // warm-up outside the counter: the first minute (first touch of everything the loop uses)
   soak.Advance(60.0);
@@ -99,8 +112,10 @@ TEST_F(SoakTest, OneHourWithRandomPushesBelowHalfTheTolerableForceNeverFallsAndA
   // every push back on the plan (2 cm, the recovery rule) within 6 steps; measured at most 3 steps
   EXPECT_EQ(s.unrecovered_pushes, 0);
   EXPECT_LE(s.max_recovery_steps, 6);
-  // footstep tracking error (realized foothold vs the plan's, per axis): at most the largest one-step correction
-  // Table V allows (s_x from the nominal 0.1 m to -0.05 m: 0.15 m); measured 0.100 m (s_x at its 0.2 m bound)
+  // footstep tracking error (realized foothold vs the plan's, per axis) during a recovery: not a 10x-residual
+  // bound but a physical one (a recovery step IS off the plan): at most the largest one-step correction Table V
+  // allows (s_x from the nominal 0.1 m to -0.05 m: 0.15 m). Measured 0.100 m: a forward push saturates s_x at
+  // its 0.2 m bound, 0.1 m past the nominal, so the bound is reached only if a step leaves the Table V box
   EXPECT_LT(s.max_footstep_error, 0.15);
   // between pushes the footholds are on the plan: measured 1.9e-4 m, bound 10x
   EXPECT_LT(s.max_settled_footstep_error, 2e-3);

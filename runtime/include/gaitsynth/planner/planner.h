@@ -25,6 +25,7 @@ enum class PlannerStatus {
   kRejectedAbsurd,     // (enabled = false only) CoM or CoP offset from the support foot, or CoM speed, beyond
                        // LoopOptions limits
   kRejectedTime,       // t before the previous tick (or Reset's t0), or more than max_tick_interval_s after it
+                       // (with the fault policy: until the gap is confirmed, SensorFaultOptions::gap_confirm_ticks)
   kFaultCompensated,   // a fault in `faults` was compensated; the references are closed-loop on the rest
   kDegraded,           // no valid CoM measurement for more than max_prediction_s: open loop on the LIP prediction
 };
@@ -37,11 +38,13 @@ enum SensorFault : std::uint32_t {
   kFaultFrozenEstimate = 1u << 2,     // the CoM state repeats while the LIP predicts motion: the prediction is used
   kFaultPredictionExpired = 1u << 3,  // the prediction is older than max_prediction_s: status kDegraded
   kFaultNonFiniteCop = 1u << 4,       // NaN/Inf CoP: the previous tick's CoP reference is used
-  kFaultCopOutsidePolygon = 1u << 5,  // CoP outside the support foot's box (Table V): clamped onto it
+  kFaultCopOutsidePolygon = 1u << 5,  // CoP outside the support foot's box (Table V; at a step switch outside the
+                                      // hull of both feet's boxes): clamped onto the support foot's box
   kFaultTickJitter = 1u << 6,         // tick period off nominal_tick_s by more than the tolerance: timestamps used
   kFaultDuplicateTime = 1u << 7,      // the same timestamp as the previous tick: processed, no time advance
   kFaultTimeBackwards = 1u << 8,      // t before the previous tick: rejected, previous output held
-  kFaultTimeGap = 1u << 9,            // t more than max_tick_interval_s after the previous tick: rejected, held
+  kFaultTimeGap = 1u << 9,            // t more than max_tick_interval_s after the previous tick: rejected and
+                                      // held until confirmed, then processed (re-anchored over the gap)
   kFaultNonFiniteTime = 1u << 10,     // NaN/Inf t: rejected, held
 };
 inline constexpr int kNumSensorFaults = 11;
@@ -58,11 +61,20 @@ const char* SensorFaultName(std::uint32_t bit) noexcept;
 //    LIP prediction from its first occurrence; when they differ by more than the freeze thresholds the samples are
 //    stale and the prediction from the first occurrence is used (its age counts from there).
 //  - CoP non-finite: the previous CoP reference (what the controller applied); outside the support foot's Table V
-//    box by more than cop_tolerance: clamped onto the box (a CoP cannot leave the support polygon).
+//    box by more than cop_tolerance: clamped onto the box (a CoP cannot leave the support polygon). On the tick
+//    of a step switch the robot is in double support and the measured CoP still lags on the old foot: it is
+//    checked against the convex hull of both feet's boxes (outside it: flagged), and the CoP handed to the QCQP
+//    is clamped onto the NEW support foot's box, the frame the QCQP solves in (unflagged when inside the hull).
 //  - time: every duration uses the actual time stamps (t_e, the QCQP period, the prediction); a period off
 //    nominal_tick_s is only reported; a duplicated stamp is processed without advancing time (no frozen-estimate
-//    evidence); a stamp going backwards, a gap beyond max_tick_interval_s or a non-finite stamp is rejected and
-//    the previous output held (the controller keeps applying it; the next valid tick covers the interval).
+//    evidence); a stamp going backwards or a non-finite stamp is rejected and the previous output held (the
+//    controller keeps applying it; the next valid tick covers the interval).
+//  - a gap beyond max_tick_interval_s (LoopOptions): the tick is rejected and the output held, unless it is the
+//    gap_confirm_ticks-th consecutive tick beyond the gap with non-decreasing stamps: then the planner re-anchors
+//    on it (flagged kFaultTimeGap, processed): the estimate is propagated over the gap with the held CoP
+//    reference and replaced by the sample if valid (else the prediction ages and degrades as above), the step
+//    clock moves on (a switch if due). A single stamp from the future is thus only rejected, and a real gap
+//    (a stalled bus, a controller pause) does not lock the planner out until Reset.
 struct SensorFaultOptions {
   bool enabled = true;
   // 1 / omega = 0.30 s is the LIP's time constant (omega = 3.32 1/s, Sec. V: Z_c = 0.89 m): an error of the
@@ -81,6 +93,10 @@ struct SensorFaultOptions {
   double freeze_velocity_threshold = 0.02;
   // a CoP reading outside the box by more than this (m) is flagged and clamped (rounding of the world-frame sum)
   double cop_tolerance = 1e-6;
+  // consecutive ticks beyond a time gap before the planner re-anchors on the last of them (>= 1). 2: one stamp
+  // corrupted into the future (a 1 s jump would otherwise hold the output for 1 s as "backwards" stamps) is
+  // rejected alone; a real gap costs one extra held tick (2 ms)
+  int gap_confirm_ticks = 2;
 
   // True if every field is in range; otherwise "faults.<field> = <value> violates <rule>" in *error.
   bool Validate(std::string* error) const;
@@ -183,6 +199,7 @@ struct PlannerOutput {
   int num_solves = 0;
   int num_replans = 0;
   int num_rejected = 0;
+  int num_discarded_solves = 0;     // QCQP results that were unusable (non-finite, T <= 0): the previous kept
   int num_ground_clamps = 0;        // ticks with swing_ground_clamped (should stay ~0)
   double max_ground_clamp_depth = 0.0;  // m, the deepest commanded z that was lifted to 0
   std::array<int, kNumSensorFaults> fault_ticks{};  // ticks with bit i of `faults` set
@@ -245,6 +262,7 @@ class Planner {
   bool FilterInput(const PlannerInput& in, PlannerInput* used, PlannerStatus* status) noexcept;
   void CountFaults() noexcept;  // this tick's faults into the counters
   void SwitchStep(double t) noexcept;
+  bool SwitchDue(double t) const noexcept;  // a tick at t switches the step
   void Solve(const PlannerInput& in, double t_e) noexcept;
   void UpdateSwing(double t_e) noexcept;
   void FillOutput(double t, double t_e) noexcept;
@@ -318,9 +336,12 @@ class Planner {
   Eigen::Vector2d sample_c_ = Eigen::Vector2d::Zero(), sample_cdot_ = Eigen::Vector2d::Zero();
   double sample_t_ = 0.0;      // when sample_ was first seen
   int repeats_ = 0;            // consecutive ticks (with time advancing) that repeated sample_
-  double repeat_t0_ = 0.0;     // time of the first occurrence of the repeated sample
+  // the LIP prediction from the first occurrence of sample_, advanced on every accepted tick since (with the
+  // CoP applied over each interval, so across a step switch too)
   lip::LipState repeat_prediction_;
   bool frozen_ = false;
+  int gap_ticks_ = 0;          // consecutive ticks beyond a time gap (gap_confirm_ticks)
+  double gap_t_ = 0.0;         // stamp of the last of them
 
   PlannerOutput out_;
 };
