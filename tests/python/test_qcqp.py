@@ -73,7 +73,7 @@ class QcqpTest(unittest.TestCase):
             self.assertTrue(o.T_min - 1e-9 <= x.T <= o.T_max + 1e-9)
             self.assertAlmostEqual(x.T, st.t_e + x.delta_T, delta=1e-12)
             # an independent method: SLSQP never finds a lower cost than the exact search (README: 1e-9 relative)
-            sqp, sqp_summary = gs.solve_qcqp(st, gs.QcqpOptions(solver=gs.QcqpSolverType.SQP, sqp_max_time=10.0))
+            sqp, sqp_summary = gs.solve_qcqp(st, gs.QcqpOptions(solver=gs.QcqpSolverType.SQP, sqp_max_time=1.0))
             if sqp_summary.usable and sqp_summary.max_constraint_violation < 1e-9:
                 self.assertLessEqual(summary.cost, sqp_summary.cost * (1 + 1e-9) + 1e-9)
 

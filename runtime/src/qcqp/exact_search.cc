@@ -26,6 +26,14 @@ class Search {
 
   // refinement may spend the budget except what the rest of the grid still needs
   bool HasBudget() const noexcept { return r_->evaluations + grid_left_ < o_.exact_max_evaluations; }
+  // HasBudget() at a point where the search needs one more evaluation: records a cut if there is none
+  // (so that a budget reached exactly, with nothing left to do, is not reported as exhausted)
+  bool NeedBudget() noexcept {
+    if (HasBudget()) return true;
+    cut_ = true;
+    return false;
+  }
+  bool cut() const noexcept { return cut_; }
   void SetGridLeft(int n) noexcept { grid_left_ = n; }
 
   // V(u), dV/du with E = e^u; keeps the minimizers if the point is the best so far
@@ -54,7 +62,7 @@ class Search {
     const double eps = std::numeric_limits<double>::epsilon();
     Eval c = a;
     double d = b.u - a.u, e = d;
-    for (int it = 0; it < o_.exact_max_refine_iterations && HasBudget(); ++it) {
+    for (int it = 0; it < o_.exact_max_refine_iterations; ++it) {
       if ((b.dvalue > 0.0) == (c.dvalue > 0.0)) {
         c = a;
         d = e = b.u - a.u;
@@ -67,6 +75,7 @@ class Search {
       const double tol = 2.0 * eps * std::fabs(b.u) + 0.5 * o_.exact_u_tolerance;
       const double m = 0.5 * (c.u - b.u);
       if (std::fabs(m) <= tol || b.dvalue == 0.0) break;
+      if (!NeedBudget()) break;
       if (std::fabs(e) >= tol && std::fabs(a.dvalue) > std::fabs(b.dvalue)) {
         double p, q;
         const double s = b.dvalue / a.dvalue;
@@ -128,7 +137,7 @@ class Search {
 
   // The cubic Hermite check of Cell: splits [a, b] at the model's interior minimum, if any.
   void Split(const Eval& a, const Eval& b, double warm_u, int depth) noexcept {
-    if (depth >= kMaxSplitDepth || !HasBudget()) return;
+    if (depth >= kMaxSplitDepth) return;
     const double ga = a.dvalue, gb = b.dvalue_left;
     // p(t) = c0 + c1 t + c2 t^2 + c3 t^3 on t in [0, 1]; p'(t) = c1 + 2 c2 t + 3 c3 t^2
     const double h = b.u - a.u;
@@ -149,7 +158,7 @@ class Search {
       }
     }
     constexpr double kEdge = 1e-3;  // a model minimum at an end is the end itself
-    if (!(t_min > kEdge && t_min < 1.0 - kEdge)) return;
+    if (!(t_min > kEdge && t_min < 1.0 - kEdge) || !NeedBudget()) return;
     Eval m;
     const double um = a.u + h * t_min;
     EvalAt(um, std::exp(um), &m);
@@ -161,11 +170,11 @@ class Search {
       double k = (qb + 2.0 * qa * t_min) / (h * h);  // p'' in u
       Eval cur = m;
       constexpr int kMaxFollowSteps = 8;
-      for (int it = 0; it < kMaxFollowSteps && HasBudget() && k > 0.0; ++it) {
+      for (int it = 0; it < kMaxFollowSteps && k > 0.0; ++it) {
         double un = cur.u - cur.dvalue / k;
         const double lo_u = a.u + 1e-6 * h, hi_u = b.u - 1e-6 * h;
         un = un < lo_u ? lo_u : (un > hi_u ? hi_u : un);
-        if (un == cur.u) break;
+        if (un == cur.u || !NeedBudget()) break;
         Eval n;
         EvalAt(un, std::exp(un), &n);
         if ((n.dvalue < 0.0) != (cur.dvalue < 0.0)) {
@@ -186,6 +195,7 @@ class Search {
   ExactSearchResult* r_;
   AxisPair pair_;
   int grid_left_ = 0;  // grid points and kinks not yet evaluated
+  bool cut_ = false;   // refinement wanted an evaluation beyond the budget
 };
 
 }  // namespace
@@ -209,7 +219,10 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
     // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8)
     constexpr int kSubLog2 = 3;
     constexpr double kMinSubStep = 1e-4;
-    const bool special_start = u_lo == 0.0 || u_lo > P.u_duration_min();
+    // This also holds for a u_lo just above 0 (t_e just below T_min; measured: u_lo = 1.3e-5, V' from
+    // +4e8 to -1.6e8 by u = 0.006, minimum at u = 0.035, missed by the plain grid under a 2 m/s push
+    // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < h counts as degenerate.
+    const bool special_start = u_lo < h || u_lo > P.u_duration_min();
     int n_sub = 0;
     if (special_start) {
       while (n_sub < 12 && h * std::ldexp(1.0, -kSubLog2 * (n_sub + 1)) >= kMinSubStep) ++n_sub;
@@ -248,7 +261,7 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
     }
   }
   search.SetGridLeft(0);
-  result->budget_exhausted = !search.HasBudget();
+  result->budget_exhausted = search.cut();
 }
 
 }  // namespace gaitsynth::qcqp

@@ -114,8 +114,10 @@ bool QcqpOptions::Validate(std::string* error) const {
   c.Require(exact_max_evaluations >= exact_max_grid_points + 16 && exact_max_evaluations <= 100000,
             "exact_max_evaluations", exact_max_evaluations,
             "in [exact_max_grid_points + 16 (" + Num(exact_max_grid_points + 16) + "), 100000]");
-  c.Require(sqp_max_evaluations >= 1, "sqp_max_evaluations", sqp_max_evaluations, ">= 1");
-  c.Positive("sqp_max_time", sqp_max_time);
+  // bounded worst case per solve (issue 6): a config that passes must not let one solve run unboundedly
+  c.Require(sqp_max_evaluations >= 1 && sqp_max_evaluations <= 100000, "sqp_max_evaluations", sqp_max_evaluations,
+            "in [1, 100000]");
+  c.Require(sqp_max_time > 0.0 && sqp_max_time <= 1.0, "sqp_max_time", sqp_max_time, "in (0, 1] s");
   c.Positive("sqp_xtol_rel", sqp_xtol_rel);
   c.Positive("sqp_ftol_rel", sqp_ftol_rel);
   c.Positive("sqp_equality_tolerance", sqp_equality_tolerance);

@@ -54,7 +54,12 @@ QcqpSolver::QcqpSolver(const QcqpOptions& options, std::nothrow_t) noexcept
     if (options_valid_) sqp_ = std::make_unique<SqpWorkspace>(options_);
   } catch (const std::exception& e) {  // NLopt set-up failed, or no memory
     options_valid_ = false;
-    options_error_ = e.what();
+    // copying the message allocates and may itself throw: then no message (clear() cannot throw)
+    try {
+      options_error_ = e.what();
+    } catch (...) {
+      options_error_.clear();
+    }
   } catch (...) {
     options_valid_ = false;
   }

@@ -93,6 +93,25 @@ TEST(QcqpOptions, ValidateNamesFieldValueAndRule) {
   EXPECT_EQ(error, "QcqpOptions.exact_max_grid_points = 2 violates in [3, 4096]");
 }
 
+TEST(QcqpOptions, SolverBudgetsAreBoundedSoThatNoSolveRunsUnboundedly) {
+  QcqpOptions o;
+  std::string error;
+  o.sqp_max_time = 1.0;  // the largest accepted
+  o.sqp_max_evaluations = 100000;
+  EXPECT_TRUE(o.Validate(&error)) << error;
+  o.sqp_max_time = 10.0;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_EQ(error, "QcqpOptions.sqp_max_time = 10 violates in (0, 1] s");
+  o = QcqpOptions();
+  o.sqp_max_evaluations = 100001;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_EQ(error, "QcqpOptions.sqp_max_evaluations = 100001 violates in [1, 100000]");
+  o = QcqpOptions();
+  o.exact_max_evaluations = 100001;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("QcqpOptions.exact_max_evaluations = 100001 violates"), std::string::npos) << error;
+}
+
 TEST(QcqpOptions, SolverConstructionThrowsOnInvalidOptions) {
   QcqpOptions o;
   o.z_c = -1.0;

@@ -245,6 +245,46 @@ TEST(QcqpSolver, BudgetLimitedSqpStillReturnsAFeasibleOutput) {
   EXPECT_LE(sum.iterations, 2);
 }
 
+// A budget reached exactly, with the search done, is not reported as exhausted; one evaluation less is.
+// exact_max_grid_points = 9 keeps the grid of the default step (u_max <= omega T_max = 3.98, 0.5 step)
+// and allows budgets down to 25.
+TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) {
+  QcqpOptions base;
+  base.exact_max_grid_points = 9;
+  base.warm_start = false;
+  const int min_budget = base.exact_max_grid_points + 16;
+  int exact_hits = 0, cuts = 0;
+  for (const QcqpState& st : testing::RandomStates(20000, 111, 2.0)) {
+    QcqpSolution x;
+    QcqpSummary s;
+    QcqpSolver free_solver(base);
+    free_solver.Solve(st, &x, &s);
+    ASSERT_EQ(s.termination, QcqpTermination::kConverged);
+    const int n = s.iterations;  // evaluations of V the unconstrained search used
+    if (n < min_budget) continue;
+    QcqpOptions o = base;
+    o.exact_max_evaluations = n;
+    QcqpSolver exact_budget(o);
+    QcqpSolution y;
+    QcqpSummary t;
+    exact_budget.Solve(st, &y, &t);
+    EXPECT_EQ(t.termination, QcqpTermination::kConverged);
+    EXPECT_EQ(t.iterations, n);
+    EXPECT_EQ(t.cost, s.cost);  // the same search, evaluation for evaluation
+    ++exact_hits;
+    if (n - 1 < min_budget) continue;
+    o.exact_max_evaluations = n - 1;
+    QcqpSolver short_budget(o);
+    short_budget.Solve(st, &y, &t);
+    EXPECT_EQ(t.termination, QcqpTermination::kMaxIterations);
+    EXPECT_LE(t.iterations, n - 1);
+    ++cuts;
+  }
+  std::printf("budget = evaluations used: %d states, budget one less: %d\n", exact_hits, cuts);
+  EXPECT_GT(exact_hits, 30);  // the generator reaches budgets >= 25 often enough to test both ways
+  EXPECT_GT(cuts, 30);
+}
+
 TEST(QcqpSolver, SummaryNamesTheActiveConstraints) {
   QcqpSummary sum;
   SolveWith(QcqpOptions(), Pushed(SupportLeg::kLeft, 0.0, 300.0, 225.0), &sum);

@@ -8,21 +8,23 @@ namespace gaitsynth::qcqp {
 // The exact method: with (14) eliminated by t_ch = cosh(u), t_sh = sinh(u), u = omega dT, the
 // problem is min over u in [u_min, u_max] of V(u), V the value of two exact 2-variable box QPs.
 // V is evaluated with dV/du on a uniform grid of at most options.exact_grid_step (plus the kinks
-// of dV/du and geometric points after a degenerate start); every sign change of dV/du from - to
+// of dV/du and geometric points after a degenerate start, u_min < one grid step or set by the
+// swing-velocity limits); every sign change of dV/du from - to
 // + brackets a local minimum, refined by Brent's safeguarded root search on dV/du; a cell without
 // a sign change whose cubic Hermite model (values and slopes at both ends) has an interior
 // minimum is split there (a dip between two grid points), and a split point that is the best so far
 // is followed by secant steps on dV/du until they bracket the minimum beside it. The best of all
 // evaluations wins. This is a search, not a certificate: no bound proves that no minimum was missed;
-// qcqp_random_states_test counts the states where an independent brute-force reference is better
-// (none of 2 x 10,000).
+// qcqp_random_states_test and qcqp_dense_reference_test count the states where an independent
+// brute-force reference is better (none; the tested sets are listed at QcqpOptions::exact_grid_step).
 // warm_u (NaN for none): a previous optimum; the bracket containing it is split there first.
 // At most options.exact_max_evaluations evaluations of V (the grid always completes, since
 // Validate() asks the budget to exceed the grid; refinement stops when it is spent).
 struct ExactSearchResult {
   QcqpProblem::ValueAtU best;  // the best point found: u, value, dvalue, s, p (active flags unset)
   int evaluations = 0;
-  bool budget_exhausted = false;  // refinement was cut by exact_max_evaluations
+  bool budget_exhausted = false;  // refinement needed an evaluation beyond exact_max_evaluations (a budget
+                                  // used up exactly by a search that was done is not exhausted)
 };
 void ExactSearch(const QcqpProblem& problem, const QcqpOptions& options, double warm_u,
                  ExactSearchResult* result) noexcept;

@@ -89,11 +89,18 @@ struct QcqpOptions {
   bool warm_start = true;
 
   // exact method: uniform grid in u = omega dT with at most this spacing (0.5 in u = 150 ms), plus
-  // the kinks of V', geometric points after a degenerate start and cubic-model splits (exact_search.h);
-  // measured: no worse optimum (> 1e-9 relative) than a 4001-point dense grid on 6 x 10,000 seeded
-  // random states (pushes up to 1 and 2 m/s), nor than the independent reference of
-  // qcqp_random_states_test on 2 x 10,000 (the sign test alone missed 6 of 8000 at 0.25, and 8 of
-  // 10,000 even at 0.1 once the geometric start points were 4 instead of 6);
+  // the kinks of V', geometric points after a degenerate start (u_min below one grid step, or set by
+  // the swing-velocity limits) and cubic-model splits (exact_search.h). Tested, not proven:
+  // qcqp_dense_reference_test finds no worse optimum (> 1e-9 relative) than an independent reference
+  // (4001 points in u, golden section around every grid-local minimum) on 3 x 10,000 seeded random
+  // states with pushes up to 2 m/s (default = shipped weights cold and warm, WholeBody cold); offline
+  // also none on 3 x 100,000 such states, nor on 3 x 15,000 with a 16,001-point reference;
+  // qcqp_random_states_test: none against its 1001-point reference and SLSQP on 2 x 10,000 states
+  // with pushes up to 1 m/s (+ 2 x 1000 WholeBody / linearized). A dip inside a cell whose end slopes
+  // have the same sign and whose Hermite model is monotone stays invisible to the search.
+  // (The sign test alone missed 6 of 8000 at 0.25, and 8 of 10,000 even at 0.1 once the geometric
+  // start points were 4 instead of 6; a u_min just above 0 without them: 1 of 30,000 WholeBody
+  // states at 2 m/s, by 8.7e-4 relative.)
   // at most this many points; Brent's search on dV/du stops at this width in u or after this many steps
   double exact_grid_step = 0.5;
   int exact_max_grid_points = 64;

@@ -38,7 +38,9 @@ struct QcqpSolution {
 };
 
 enum class QcqpTermination {
-  kConverged,       // optimum found (exact: global over dT; SLSQP: its tolerance met)
+  kConverged,       // search completed (exact: the best point of the grid-and-refine search of
+                    // exact_search.h within its budget; no certificate of global optimality over dT, the
+                    // random-state tests find no better point; SLSQP: its tolerance met)
   kMaxIterations,   // evaluation budget hit (SLSQP: sqp_max_evaluations, exact: exact_max_evaluations);
                     // the best feasible point found is returned
   kTimeLimit,       // SLSQP time budget hit; feasible point returned

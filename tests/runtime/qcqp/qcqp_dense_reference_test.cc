@@ -1,0 +1,89 @@
+// The exact method against a dense independent reference (qcqp_reference.h: 4001 points in u, golden
+// section around EVERY grid-local minimum) on seeded random states with pushes up to 2 m/s, for the
+// shipped weights (QcqpOptions() = artifacts/config/comanplus.pbtxt, Table IV lip column; checked by
+// tests/runtime/config/planner_config_test) and the WholeBody preset, cold and warm started. It is the
+// evidence behind the exact_grid_step comment in qcqp_options.h.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "gaitsynth/qcqp/qcqp_solver.h"
+#include "runtime/qcqp/qcqp_reference.h"
+#include "runtime/qcqp/qcqp_test_states.h"
+
+namespace gaitsynth::qcqp {
+namespace {
+
+constexpr int kReferencePoints = 4001;
+constexpr int kStates = 10000;
+
+struct DenseResult {
+  int states = 0, misses = 0, max_local_minima = 0, multi_minima_states = 0;
+  double worst_excess = -INFINITY;  // max (exact - reference) / max(1, |exact|); < 0: exact better
+};
+
+DenseResult CompareWithDenseReference(const char* name, const QcqpOptions& o, int n, unsigned seed, double max_push,
+                                      bool warm) {
+  QcqpSolver exact(o);
+  DenseResult r;
+  for (QcqpState st : testing::RandomStates(n, seed, max_push)) {
+    QcqpSolution x;
+    QcqpSummary s;
+    exact.ResetWarmStart();
+    if (warm) {  // warm start from the solution of the same state 0.05 s earlier (receding horizon)
+      QcqpState prev = st;
+      prev.t_e = std::max(0.0, st.t_e - 0.05);
+      exact.Solve(prev, &x, &s);
+    }
+    exact.Solve(st, &x, &s);
+    EXPECT_TRUE(s.usable);
+    EXPECT_EQ(s.termination, QcqpTermination::kConverged);
+    int minima = 0;
+    const double ref = testing::Reference(exact.problem()).GlobalMin(kReferencePoints, true, 50, &minima);
+    const double scale = std::max(1.0, std::fabs(s.cost));
+    if (s.cost > ref + 1e-9 * scale) {
+      ++r.misses;
+      const QcqpProblem& P = exact.problem();
+      std::printf("miss: state %d, u in [%.6f, %.6f], exact u %.6f cost %.12g, reference %.12g\n", r.states,
+                  P.u_min(), P.u_max(), x.delta_T * P.omega(), s.cost, ref);
+    }
+    r.worst_excess = std::max(r.worst_excess, (s.cost - ref) / scale);
+    r.max_local_minima = std::max(r.max_local_minima, minima);
+    r.multi_minima_states += minima > 1;
+    ++r.states;
+  }
+  std::printf("%s, push <= %.1f m/s, %s: %d states, exact worse than the reference (> 1e-9 rel.) %d, "
+              "max (exact - ref) / cost %.3g; states with > 1 grid-local minimum %d, at most %d minima\n",
+              name, max_push, warm ? "warm" : "cold", r.states, r.misses, r.worst_excess, r.multi_minima_states,
+              r.max_local_minima);
+  return r;
+}
+
+TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceForTheShippedWeightsUnderPushesUpTo2MetersPerSecond) {
+  const DenseResult cold = CompareWithDenseReference("defaults", QcqpOptions(), kStates, 201, 2.0, false);
+  const DenseResult warm = CompareWithDenseReference("defaults", QcqpOptions(), kStates, 202, 2.0, true);
+  // measured: 0 misses on these states (also 0 offline on 3 x 100,000 and, with 16,001 reference points,
+  // on 3 x 15,000); max (exact - ref) / cost <= 5.4e-14 over all those runs (rounding: the reference
+  // evaluates Objective, the search the Laurent form); 10x
+  EXPECT_EQ(cold.misses, 0);
+  EXPECT_EQ(warm.misses, 0);
+  EXPECT_LT(cold.worst_excess, 5e-13);
+  EXPECT_LT(warm.worst_excess, 5e-13);
+  EXPECT_GT(cold.multi_minima_states, 0);  // the generator reaches states with several local minima
+}
+
+TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceForTheWholeBodyPresetUnderPushesUpTo2MetersPerSecond) {
+  QcqpOptions o;
+  o.weights = QcqpWeights::WholeBody();
+  // state 3536 of this set (u_min = 1.3e-5, t_e just below T_min) was missed by 8.7e-4 relative before
+  // every u_min below one grid step got the geometric start points (exact_search.cc)
+  const DenseResult cold = CompareWithDenseReference("WholeBody", o, kStates, 203, 2.0, false);
+  EXPECT_EQ(cold.misses, 0);
+  EXPECT_LT(cold.worst_excess, 5e-13);  // as above
+  EXPECT_GT(cold.multi_minima_states, 0);
+}
+
+}  // namespace
+}  // namespace gaitsynth::qcqp
