@@ -3,10 +3,9 @@
 // every 2.8 s (alternating directions) so that re-plans happen throughout; a diverged loop restarts
 // on the reference (counted). Counter held_MB: the live heap bytes a planner with its loaded model holds after
 // construction (Kmp built from the artifact struct, which is then dropped; issue 5: <= 2 MB at N = 200), from
-// the malloc wrappers below.
+// tests/testing/live_heap_counter.h.
 //   build-*/bench/planner_benchmark --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
-#include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
@@ -19,41 +18,7 @@
 #include "gaitsynth/lip/lip_model.h"
 #include "gaitsynth/planner/planner.h"
 #include "../tests/runtime/kmp/kmp_test_models.h"
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-long g_live_bytes = 0;  // the construction measured is single-threaded
-}
-
-// live heap bytes (malloc_usable_size of each block) of this executable
-extern "C" {
-void* malloc(std::size_t size) {
-  void* p = __libc_malloc(size);
-  if (p != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(p));
-  return p;
-}
-void* calloc(std::size_t n, std::size_t size) {
-  void* p = __libc_calloc(n, size);
-  if (p != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(p));
-  return p;
-}
-void* realloc(void* p, std::size_t size) {
-  if (p != nullptr) g_live_bytes -= static_cast<long>(malloc_usable_size(p));
-  void* q = __libc_realloc(p, size);
-  if (q != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(q));
-  return q;
-}
-void free(void* p) {
-  if (p != nullptr) g_live_bytes -= static_cast<long>(malloc_usable_size(p));
-  __libc_free(p);
-}
-}
+#include "../tests/testing/live_heap_counter.h"
 
 namespace {
 
@@ -83,7 +48,7 @@ void BM_PlannerTick(benchmark::State& state) {
   const int points = static_cast<int>(state.range(0));
   PlannerOptions options;
   options.gait.num_steps = 400;
-  const long bytes_before = g_live_bytes;
+  const long bytes_before = gaitsynth::testing::LiveHeapBytes();
   std::unique_ptr<gaitsynth::Kmp> kmp_owned;
   {
     const gaitsynth::KmpModel model = BenchModel(points);
@@ -92,7 +57,7 @@ void BM_PlannerTick(benchmark::State& state) {
   const gaitsynth::Kmp& kmp = *kmp_owned;
   std::unique_ptr<Planner> planner_owned = std::make_unique<Planner>(options, kmp);
   Planner& planner = *planner_owned;
-  const double held_mb = static_cast<double>(g_live_bytes - bytes_before) / (1024.0 * 1024.0);
+  const double held_mb = static_cast<double>(gaitsynth::testing::LiveHeapBytes() - bytes_before) / (1024.0 * 1024.0);
   state.counters["kmp_rank"] = kmp.rank();
   const int kTicks = 100000;
   std::vector<double> all, solve, replan, plain;

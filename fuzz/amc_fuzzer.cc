@@ -13,11 +13,8 @@
 #include "gaitsynth/train/mocap/forward_kinematics.h"
 
 namespace {
-gaitsynth::fuzz::Outcome g_last = gaitsynth::fuzz::Outcome::kRejected;
 std::unique_ptr<gaitsynth::train::Skeleton> g_skeleton;
 }  // namespace
-
-gaitsynth::fuzz::Outcome LastOutcome() { return g_last; }
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   const char* env = std::getenv("GAITSYNTH_FUZZ_ASF");
@@ -36,7 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using gaitsynth::fuzz::Require;
   const std::string origin = "fuzz.amc";
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  g_last = gaitsynth::fuzz::Run(origin, [&] {
+  gaitsynth::fuzz::g_last_outcome = gaitsynth::fuzz::Run(origin, [&] {
     const gaitsynth::train::Motion motion = gaitsynth::train::ParseAmcString(text, origin, *g_skeleton);
     Require(motion.num_frames >= 1, "at least one frame");
     Require(motion.values.size() ==

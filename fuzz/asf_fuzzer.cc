@@ -9,19 +9,13 @@
 #include "gaitsynth/train/mocap/asf_parser.h"
 #include "gaitsynth/train/mocap/forward_kinematics.h"
 
-namespace {
-gaitsynth::fuzz::Outcome g_last = gaitsynth::fuzz::Outcome::kRejected;
-}  // namespace
-
-gaitsynth::fuzz::Outcome LastOutcome() { return g_last; }
-
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using gaitsynth::fuzz::Require;
   const std::string origin = "fuzz.asf";
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  g_last = gaitsynth::fuzz::Run(origin, [&] {
+  gaitsynth::fuzz::g_last_outcome = gaitsynth::fuzz::Run(origin, [&] {
     const gaitsynth::train::Skeleton skeleton = gaitsynth::train::ParseAsfString(text, origin);
     // the hierarchy is a tree over every bone, parents first
     Require(skeleton.topological_order.size() == skeleton.bones.size(), "topological order covers every bone");

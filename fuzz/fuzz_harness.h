@@ -19,6 +19,9 @@ namespace gaitsynth::fuzz {
 
 enum class Outcome { kAccepted, kRejected };
 
+// The outcome of the harness's last input (each harness is its own executable), read by the replay driver.
+inline Outcome g_last_outcome = Outcome::kRejected;
+
 // Stops the process with a message: libFuzzer reports the input as a crash.
 [[noreturn]] inline void Finding(const std::string& what) {
   std::fprintf(stderr, "gaitsynth fuzz finding: %s\n", what.c_str());
@@ -54,4 +57,4 @@ Outcome Run(const std::string& origin, F&& load) {
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv);
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 // The outcome of the last LLVMFuzzerTestOneInput call, for the replay driver.
-gaitsynth::fuzz::Outcome LastOutcome();
+inline gaitsynth::fuzz::Outcome LastOutcome() { return gaitsynth::fuzz::g_last_outcome; }

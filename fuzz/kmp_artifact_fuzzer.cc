@@ -8,19 +8,13 @@
 #include "gaitsynth/artifact/kmp_artifact.h"
 #include <Eigen/Cholesky>
 
-namespace {
-gaitsynth::fuzz::Outcome g_last = gaitsynth::fuzz::Outcome::kRejected;
-}  // namespace
-
-gaitsynth::fuzz::Outcome LastOutcome() { return g_last; }
-
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using gaitsynth::fuzz::Require;
   const std::string origin = "fuzz.pb";
   const std::string bytes(reinterpret_cast<const char*>(data), size);
-  g_last = gaitsynth::fuzz::Run(origin, [&] {
+  gaitsynth::fuzz::g_last_outcome = gaitsynth::fuzz::Run(origin, [&] {
     const gaitsynth::KmpModel model = gaitsynth::ParseKmpModel(bytes, origin);
     // every number the runtime or the tools read is finite
     for (double s : model.reference.phase) Require(std::isfinite(s), "finite phase");

@@ -5,18 +5,12 @@
 #include "fuzz_harness.h"
 #include "gaitsynth/config/planner_config.h"
 
-namespace {
-gaitsynth::fuzz::Outcome g_last = gaitsynth::fuzz::Outcome::kRejected;
-}  // namespace
-
-gaitsynth::fuzz::Outcome LastOutcome() { return g_last; }
-
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string origin = "fuzz.pbtxt";
   const std::string text(reinterpret_cast<const char*>(data), size);
-  g_last = gaitsynth::fuzz::Run(origin, [&] {
+  gaitsynth::fuzz::g_last_outcome = gaitsynth::fuzz::Run(origin, [&] {
     const gaitsynth::planner::PlannerOptions options = gaitsynth::config::ParsePlannerConfig(text, origin);
     std::string error;
     gaitsynth::fuzz::Require(options.Validate(&error), "accepted options validate");

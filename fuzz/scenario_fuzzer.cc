@@ -7,14 +7,11 @@
 #include "gaitsynth/sim/scenario.h"
 
 namespace {
-gaitsynth::fuzz::Outcome g_last = gaitsynth::fuzz::Outcome::kRejected;
 
 bool SameStep(const gaitsynth::sim::StepSpec& a, const gaitsynth::sim::StepSpec& b) {
   return a.s_x == b.s_x && a.s_y == b.s_y && a.T == b.T;
 }
 }  // namespace
-
-gaitsynth::fuzz::Outcome LastOutcome() { return g_last; }
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
 
@@ -22,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using gaitsynth::fuzz::Require;
   const std::string origin = "fuzz.pbtxt";
   const std::string text(reinterpret_cast<const char*>(data), size);
-  g_last = gaitsynth::fuzz::Run(origin, [&] {
+  gaitsynth::fuzz::g_last_outcome = gaitsynth::fuzz::Run(origin, [&] {
     const gaitsynth::sim::Scenario s = gaitsynth::sim::ParseScenario(text, origin);
     Require(std::isfinite(s.duration) && s.duration > 0.0, "positive finite duration");
     // the writer's text loads back to the same scenario

@@ -1,10 +1,6 @@
-// Issue 5: what a loaded model holds. The C allocator of this executable is replaced by wrappers around glibc's
-// __libc_* functions that keep the live heap bytes (malloc_usable_size of each block: what the process really
-// holds); a model and its per-swing workspace (what the planner keeps of the KMP) are measured by the live bytes
-// they leave allocated after construction, the temporaries of the construction freed. Under ASan the sanitizer's
-// malloc/free hooks keep the count instead.
-#include <malloc.h>
-
+// Issue 5: what a loaded model holds. A model and its per-swing workspace (what the planner keeps of the KMP) are
+// measured by the live heap bytes they leave allocated after construction, the temporaries of the construction
+// freed (tests/testing/live_heap_counter.h: malloc_usable_size of each live block; the sanitizer's hooks under ASan).
 #include <cstddef>
 #include <cstdio>
 #include <memory>
@@ -15,54 +11,11 @@
 #include "gaitsynth/kmp/kmp.h"
 #include "gaitsynth/kmp/swing_trajectory.h"
 #include "runtime/kmp/kmp_test_models.h"
+#include "testing/live_heap_counter.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-// ASan build: its allocator cannot be replaced; its hooks see every allocation (C and operator new) instead.
-// The sizes are the requested ones (ASan keeps no slack), at most malloc_usable_size: the bounds below still hold.
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
-                                                         void (*free_hook)(const volatile void*));
-extern "C" std::size_t __sanitizer_get_allocated_size(const volatile void* p);
 namespace {
-long g_live_bytes = 0;  // single-threaded test
-void OnMalloc(const volatile void*, std::size_t size) { g_live_bytes += static_cast<long>(size); }
-void OnFree(const volatile void* p) { g_live_bytes -= static_cast<long>(__sanitizer_get_allocated_size(p)); }
-const int g_hooks = __sanitizer_install_malloc_and_free_hooks(&OnMalloc, &OnFree);
+using gaitsynth::testing::LiveHeapBytes;
 }  // namespace
-#else
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-long g_live_bytes = 0;  // single-threaded test
-}
-
-extern "C" {
-void* malloc(std::size_t size) {
-  void* p = __libc_malloc(size);
-  if (p != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(p));
-  return p;
-}
-void* calloc(std::size_t n, std::size_t size) {
-  void* p = __libc_calloc(n, size);
-  if (p != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(p));
-  return p;
-}
-void* realloc(void* p, std::size_t size) {
-  if (p != nullptr) g_live_bytes -= static_cast<long>(malloc_usable_size(p));
-  void* q = __libc_realloc(p, size);
-  if (q != nullptr) g_live_bytes += static_cast<long>(malloc_usable_size(q));
-  return q;
-}
-void free(void* p) {
-  if (p != nullptr) g_live_bytes -= static_cast<long>(malloc_usable_size(p));
-  __libc_free(p);
-}
-}
-#endif
 
 namespace gaitsynth {
 namespace {
@@ -86,22 +39,22 @@ double LayoutBound(int r, int n, int dim) {
 
 // live bytes held by a model (built from an artifact struct that is then dropped) and its swing workspace
 long HeldBytes(const testing::SyntheticOptions& o, Held* held) {
-  const long before = g_live_bytes;
+  const long before = LiveHeapBytes();
   {
     const KmpModel model = testing::MakeSyntheticModel(o);
     held->kmp = std::make_unique<Kmp>(model);
   }
   held->swing = std::make_unique<SwingTrajectory>(*held->kmp);
-  return g_live_bytes - before;
+  return LiveHeapBytes() - before;
 }
 
 TEST(KmpMemory, CounterSeesLiveBytes) {
   // negative control: a 1 MB block is counted while alive and released when freed
-  const long before = g_live_bytes;
+  const long before = LiveHeapBytes();
   std::vector<double>* v = new std::vector<double>(131072);
-  EXPECT_GE(g_live_bytes - before, 1048576);
+  EXPECT_GE(LiveHeapBytes() - before, 1048576);
   delete v;
-  EXPECT_LT(g_live_bytes - before, 1024);
+  EXPECT_LT(LiveHeapBytes() - before, 1024);
 }
 
 TEST(KmpMemory, LoadedModelWithTwoHundredPointsHoldsUnderTwoMegabytes) {
