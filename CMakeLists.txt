@@ -18,6 +18,12 @@ add_compile_options(-Wall -Wextra)
 if(GAITSYNTH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen switches to its "handmade" aligned malloc (it assumes nothing of ASan's malloc), but Debian's
+  # Ceres is a static, uninstrumented libceres.a whose Eigen instantiations use plain malloc/free: the linker then
+  # mixes the two (one weak aligned_malloc, another inlined aligned_free), and ASan reported a heap-buffer-overflow
+  # in handmade_aligned_free (gaitsynth-train gltf). ASan's malloc is 16-byte aligned on x86-64 (measured on 2e5
+  # blocks; Eigen asserts it in this assert-enabled build), so tell Eigen so, as in every non-sanitized TU.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # The six dependencies, all from Debian packages.
