@@ -1,4 +1,7 @@
 // The gait planner of a 500 Hz controller (planner.h): construct from options + model, tick.
+#include <string>
+#include <vector>
+
 #include "bindings.h"
 #include "gaitsynth/planner/footstep_plan.h"
 #include "gaitsynth/planner/planner.h"
@@ -32,7 +35,17 @@ void BindPlanner(py::module_& m) {
       .GS_RO(previous_footstep).GS_RO(support_foot).GS_RO(next_footstep).GS_RO(next_footstep_reference)
       .GS_RO(swing_phase).GS_RO(swing_foot_position).GS_RO(swing_foot_velocity).GS_RO(qcqp_summary)
       .GS_RO(num_solves).GS_RO(num_replans).GS_RO(num_rejected).GS_RO(num_ground_clamps)
-      .GS_RO(max_ground_clamp_depth);
+      .GS_RO(max_ground_clamp_depth)
+      // sensor faults (SensorFaultOptions): bits of this tick / since reset, their names, the CoM actually used
+      .GS_RO(faults).GS_RO(faults_seen).GS_RO(com_predicted).GS_RO(prediction_age_s).GS_RO(com_position_used)
+      .GS_RO(com_velocity_used)
+      .def_property_readonly("fault_names", [](const PlannerOutput& o) {
+        std::vector<std::string> names;
+        for (int i = 0; i < planner::kNumSensorFaults; ++i) {
+          if (o.faults & (1u << i)) names.push_back(planner::SensorFaultName(1u << i));
+        }
+        return names;
+      });
 #undef GS_RO
 
   py::class_<Planner>(m, "Planner",

@@ -85,6 +85,20 @@ class PlannerTest(unittest.TestCase):
         self.assertEqual(backwards.status, "rejected_time")
         self.assertEqual(backwards.num_rejected, 2)
 
+    def test_nan_com_sample_is_predicted_and_reported(self):
+        planner = gs.Planner(self.options, self.model)
+        ref = planner.reference_state_at(0.0)
+        planner.tick(0.0, ref.com_position, ref.com_velocity, ref.cop)
+        out = planner.tick(0.002, [float("nan"), 0.0], ref.com_velocity, ref.cop)
+        self.assertEqual(out.status, "fault_compensated")
+        self.assertIn("non_finite_com", out.fault_names)
+        self.assertTrue(out.com_predicted)
+        self.assertTrue(np.all(np.isfinite(out.com_position_used)))
+        self.assertTrue(np.all(np.isfinite(out.cop_reference)))
+        self.assertNotEqual(out.faults_seen, 0)
+        clean = planner.tick(0.004, ref.com_position, ref.com_velocity, ref.cop)
+        self.assertEqual(clean.fault_names, [])
+
     def test_invalid_options_raise_error_naming_the_field(self):
         bad = gs.load_planner_config(CONFIG)
         bad.planner.qcqp_period_s = -1.0
