@@ -24,7 +24,10 @@ done
 # scikit-learn baseline on the same data and initial model as em_benchmark (Debian's python3-sklearn)
 if /usr/bin/python3 -c "import sklearn" 2>/dev/null; then
   "$build/bench/em_benchmark" --export_dir="$out" 2>/dev/null
+  # as installed (NumPy's BLAS on all cores), and on one thread like our one-thread row
   /usr/bin/python3 tools/sklearn_em_baseline.py "$out/em_1000000x4" --json "$out/sklearn.json" >&2 || true
+  OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 \
+    /usr/bin/python3 tools/sklearn_em_baseline.py "$out/em_1000000x4" --json "$out/sklearn_1thread.json" >&2 || true
   rm -f "$out"/em_1000000x*.f64
 else
   echo "run_all: python3-sklearn not installed, no scikit-learn baseline" >&2

@@ -24,7 +24,7 @@ def load_medians(out):
     """{benchmark run_name: {"cpu_us", "real_us", counters...}} over all JSON files of OUT."""
     medians, context = {}, None
     for path in sorted(glob.glob(os.path.join(out, "*.json"))):
-        if os.path.basename(path) in ("sklearn.json",) or path.endswith(("_init.json", "_ll.json")):
+        if os.path.basename(path).startswith("sklearn") or path.endswith(("_init.json", "_ll.json")):
             continue
         with open(path) as f:
             data = json.load(f)
@@ -69,18 +69,22 @@ def main():
         lines.append(f"Machine: {context.get('num_cpus')} CPUs at {context.get('mhz_per_cpu')} MHz, "
                      f"{context.get('date', '')}; Google Benchmark library built as {context.get('library_build_type', '?')} (the code under test is Release).")
         lines.append("")
-    lines.append("| benchmark | median CPU time | counters (medians) |")
+    lines.append("| benchmark | median time (CPU; wall for `real_time` rows) | counters (medians) |")
     lines.append("|---|---|---|")
     for name, row in medians.items():
         counters = ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("cpu_us", "real_us", "file"))
-        lines.append(f"| `{name}` | {fmt_us(row['cpu_us'])} | {counters} |")
-    sk_path = os.path.join(out, "sklearn.json")
-    if os.path.exists(sk_path):
+        shown = row["real_us"] if name.endswith("/real_time") else row["cpu_us"]
+        lines.append(f"| `{name}` | {fmt_us(shown)} | {counters} |")
+    for file, threads, ours_name in (("sklearn.json", "NumPy BLAS on all cores", "threads:0"),
+                                     ("sklearn_1thread.json", "one thread", "threads:1")):
+        sk_path = os.path.join(out, file)
+        if not os.path.exists(sk_path):
+            continue
         sk = json.load(open(sk_path))
-        ours = [r for n, r in medians.items() if n.startswith("BM_EmIteration/n:1000000/d:4/threads:1")]
+        ours = [r for n, r in medians.items() if n.startswith(f"BM_EmIteration/n:1000000/d:4/{ours_name}")]
         ratio = f"{sk['iteration_median_s'] * 1e6 / ours[0]['real_us']:.1f}x" if ours else "n/a"
-        lines.append(f"| scikit-learn GaussianMixture, one EM iteration, 10^6 x 4-D x {sk['components']} | "
-                     f"{fmt_us(sk['iteration_median_s'] * 1e6)} | ours (1 thread) is {ratio} faster; "
+        lines.append(f"| scikit-learn GaussianMixture ({threads}), one EM iteration, 10^6 x 4-D x {sk['components']} | "
+                     f"{fmt_us(sk['iteration_median_s'] * 1e6)} | ours ({ours_name}) is {ratio} faster; "
                      f"log-likelihood after 10 iterations differs by {sk['ll_max_difference']:.2e} |")
     for path in sorted(glob.glob(os.path.join(out, "train_*.time"))):
         seconds, rss = load_time(path)
