@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/message.h>
@@ -74,6 +75,11 @@ class Checker {
     const double min_eig = eig.eigenvalues().minCoeff();
     if (!(min_eig > 0.0)) {
       Fail(field, "not symmetric positive definite (min eigenvalue " + Num(min_eig) + ")");
+    }
+    // what every consumer does with it (the KMP, the covariance query): a Cholesky factorization must succeed;
+    // a matrix whose smallest eigenvalue is positive but below rounding can still fail it (fuzzer finding)
+    if (Eigen::LLT<Eigen::MatrixXd>(m).info() != Eigen::Success) {
+      Fail(field, "not positive definite to working precision (Cholesky fails; min eigenvalue " + Num(min_eig) + ")");
     }
   }
 
