@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "testing/pbtxt_literals.h"
+
 #include "gaitsynth/config/planner_config.h"
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/core/file_io.h"
@@ -38,28 +40,7 @@ std::string LoadOrMessage(const std::string& text, const std::string& origin) {
 // Offsets and lengths of the numeric literals of a protobuf text (comments skipped).
 std::vector<std::pair<std::size_t, std::size_t>> NumberLiterals(const std::string& text) {
   std::vector<std::pair<std::size_t, std::size_t>> out;
-  const std::regex number(R"(:\s*(-?[0-9][0-9.eE+-]*))");
-  std::size_t line_begin = 0;
-  while (line_begin < text.size()) {
-    std::size_t line_end = text.find('\n', line_begin);
-    if (line_end == std::string::npos) line_end = text.size();
-    const std::string line = text.substr(line_begin, line_end - line_begin);
-    // up to the comment, with string contents blanked
-    std::string code = line;
-    bool quoted = false;
-    for (std::size_t c = 0; c < code.size(); ++c) {
-      if (code[c] == '"') quoted = !quoted;
-      if (!quoted && code[c] == '#') {
-        code.resize(c);
-        break;
-      }
-      if (quoted && code[c] != '"') code[c] = ' ';
-    }
-    for (std::sregex_iterator it(code.begin(), code.end(), number), end; it != end; ++it) {
-      out.emplace_back(line_begin + it->position(1), it->length(1));
-    }
-    line_begin = line_end + 1;
-  }
+  for (const auto& l : gaitsynth::testing::PbtxtNumberLiterals(text)) out.emplace_back(l.offset, l.length);
   return out;
 }
 

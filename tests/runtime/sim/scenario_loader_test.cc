@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "testing/pbtxt_literals.h"
+
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/core/file_io.h"
 #include "gaitsynth/sim/scenario.h"
@@ -247,36 +249,18 @@ TEST(ScenarioLoaderCorruption, TruncationsAndByteFlipsAreRejectedNamingTheFileOr
 }
 
 TEST(ScenarioLoaderCorruption, EveryNumberMadeNonFiniteIsRejectedNamingTheFileAndLine) {
-  const std::regex number(R"(:\s*(-?[0-9][0-9.eE+-]*))");
   int replaced = 0;
   for (const std::string& path : ShippedScenarios()) {
     const std::string text = ReadFileToString(path);
-    std::size_t line_begin = 0;
-    for (int line = 1; line_begin < text.size(); ++line) {
-      std::size_t line_end = text.find('\n', line_begin);
-      if (line_end == std::string::npos) line_end = text.size();
-      // the line up to its comment, with string contents blanked (a description may hold "V.A: 300 N")
-      std::string code = text.substr(line_begin, line_end - line_begin);
-      bool quoted = false;
-      for (std::size_t c = 0; c < code.size(); ++c) {
-        if (code[c] == '"') quoted = !quoted;
-        if (!quoted && code[c] == '#') {
-          code.resize(c);
-          break;
-        }
-        if (quoted && code[c] != '"') code[c] = ' ';
+    for (const auto& literal : gaitsynth::testing::PbtxtNumberLiterals(text)) {
+      for (const char* bad : {"nan", "inf", "-inf"}) {
+        std::string corrupt = text;
+        corrupt.replace(literal.offset, literal.length, bad);
+        const std::string message = LoadOrMessage(corrupt, "nan.pbtxt");
+        ASSERT_EQ(message.rfind("nan.pbtxt:" + std::to_string(literal.line) + ":", 0), 0u)
+            << path << ":" << literal.line << " " << bad << ": '" << message << "'";
+        ++replaced;
       }
-      for (std::sregex_iterator it(code.begin(), code.end(), number), end; it != end; ++it) {
-        for (const char* bad : {"nan", "inf", "-inf"}) {
-          std::string corrupt = text;
-          corrupt.replace(line_begin + it->position(1), it->length(1), bad);
-          const std::string message = LoadOrMessage(corrupt, "nan.pbtxt");
-          ASSERT_EQ(message.rfind("nan.pbtxt:" + std::to_string(line) + ":", 0), 0u)
-              << path << ":" << line << " " << bad << ": '" << message << "'";
-          ++replaced;
-        }
-      }
-      line_begin = line_end + 1;
     }
   }
   EXPECT_GT(replaced, 60);
