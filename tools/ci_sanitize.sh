@@ -4,13 +4,15 @@
 # interpreter cannot load an ASan extension), then every ctest test. Any sanitizer report fails its test:
 # UBSan is built with -fno-sanitize-recover, ASan aborts on the first error, leaks are errors.
 # The allocation tests still count, through the sanitizer's malloc hooks (tests/testing/allocation_counter.h).
+# Built with -DGAITSYNTH_AVX2=OFF: the main build (tools/run_tests.sh) runs the exact QCQP search compiled for
+# AVX2 where the machine has it, this one the baseline x86-64 code path, so CI tests both.
 #   tools/ci_sanitize.sh [BUILD_DIR]     (default: build-asan)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$root/build-asan}"
 start=$(date +%s)
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -g1" \
-  -DGAITSYNTH_SANITIZE=ON -DGAITSYNTH_BUILD_BENCH=OFF -DGAITSYNTH_BUILD_PYTHON=OFF >/dev/null
+  -DGAITSYNTH_SANITIZE=ON -DGAITSYNTH_AVX2=OFF -DGAITSYNTH_BUILD_BENCH=OFF -DGAITSYNTH_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$build" -j2
 built=$(date +%s)
 echo "ci_sanitize: built in $(( built - start )) s"

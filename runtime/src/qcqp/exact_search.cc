@@ -8,17 +8,131 @@
 namespace gaitsynth::qcqp {
 namespace {
 
-// One point of the 1-D search: u, V(u), dV/du from the right and from the left (they differ
-// only at a kink).
+// One point of the 1-D search: u, V(u), dV/du from the right and from the left (they differ only
+// at a kink) and d2V/du2 inside the active set (NaN for grid points, which do not compute it).
 struct Eval {
-  double u = 0.0, value = INFINITY, dvalue = 0.0, dvalue_left = 0.0;
+  double u = NAN, value = INFINITY, dvalue = 0.0, dvalue_left = 0.0, d2value = NAN;
 };
+
+// The grid of the search in increasing u: u_min, the geometric sub-points of a degenerate first cell,
+// the uniform grid of at most options.exact_grid_step up to u_max, and the kinks of V' merged in (so
+// that V is smooth inside every cell). e^u by running products where possible.
+class GridPoints {
+ public:
+  GridPoints(const QcqpProblem& P, const QcqpOptions& o) noexcept : P_(P), u_lo_(P.u_min()), u_hi_(P.u_max()) {
+    E_lo_ = std::exp(u_lo_);
+    const double span = u_hi_ - u_lo_;
+    if (!(span > 1e-14)) return;  // a single point
+    n_ = static_cast<int>(std::ceil(span / o.exact_grid_step)) + 1;
+    n_ = n_ < 2 ? 2 : (n_ > o.exact_max_grid_points ? o.exact_max_grid_points : n_);
+    h_ = span / (n_ - 1);
+    // At u = 0 the CoP has no lever (its effect grows like u), and at a u_min set by the
+    // swing-velocity limits the step interval collapses; V can dip sharply right after such a
+    // point (measured: V' from +8e8 to -3e7 within u = 5e-4 as the CoP saturates, then a local
+    // minimum at u = 0.004), so the first cell gets geometric points u_lo + h R^-k, k = n_sub..1,
+    // R = 2^kSubLog2, down to kMinSubStep in u (0.03 ms).
+    // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8)
+    // This also holds for a u_lo just above 0 (t_e just below T_min; measured: u_lo = 1.3e-5, V' from
+    // +4e8 to -1.6e8 by u = 0.006, minimum at u = 0.035, missed by the plain grid under a 2 m/s push
+    // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < h counts as degenerate.
+    const bool special_start = u_lo_ < h_ || u_lo_ > P.u_duration_min();
+    frac_ = 1.0;  // R^-n_sub (powers of two: exact)
+    if (special_start) {
+      while (n_sub_ < 12 && h_ * frac_ * kInvR >= kMinSubStep) ++n_sub_, frac_ *= kInvR;
+    }
+    ratio_ = std::exp(h_);
+    r_sub_ = n_sub_ > 0 ? std::exp(h_ * frac_) : ratio_;
+    E_ = E_lo_;
+    j_ = 1 - n_sub_;
+  }
+
+  // the first point, u_min
+  double u_lo() const noexcept { return u_lo_; }
+  double E_lo() const noexcept { return E_lo_; }
+  // points left after the last Next() (an upper bound: kinks that coincide are skipped)
+  int Remaining() const noexcept { return (n_ - j_) + (have_pending_ ? 1 : 0) + (P_.num_kinks() - kink_); }
+
+  // the next point after the last one; false when done
+  bool Next(double* u, double* E) noexcept {
+    for (;;) {
+      if (!have_pending_) {
+        if (j_ >= n_) return false;
+        MakeGridPoint();
+        have_pending_ = true;
+      }
+      if (kink_ < P_.num_kinks() && P_.kink(kink_) < pending_u_) {
+        const double uk = P_.kink(kink_++);
+        if (uk <= last_u_) continue;
+        *u = last_u_ = uk;
+        *E = std::exp(uk);
+        return true;
+      }
+      have_pending_ = false;
+      if (pending_u_ <= last_u_) continue;
+      *u = last_u_ = pending_u_;
+      *E = pending_E_;
+      return true;
+    }
+  }
+
+ private:
+  static constexpr int kSubLog2 = 3;
+  static constexpr double kInvR = 1.0 / (1 << kSubLog2);
+  static constexpr double kMinSubStep = 1e-4;
+
+  void MakeGridPoint() noexcept {
+    const int j = j_++;
+    if (j <= 0) {  // geometric sub-points of the first cell: e^{h R^-k} raised to the R-th power per point
+      pending_u_ = u_lo_ + h_ * frac_;
+      pending_E_ = E_lo_ * r_sub_;
+      for (int k = 0; k < kSubLog2; ++k) r_sub_ *= r_sub_;
+      frac_ *= 1.0 / kInvR;
+    } else {
+      E_ *= ratio_;
+      pending_u_ = j == n_ - 1 ? u_hi_ : u_lo_ + j * h_;
+      pending_E_ = j == n_ - 1 ? std::exp(u_hi_) : E_;
+    }
+  }
+
+  const QcqpProblem& P_;
+  double u_lo_, u_hi_, E_lo_;
+  int n_ = 1, n_sub_ = 0, j_ = 1, kink_ = 0;
+  double h_ = 0.0, r_sub_ = 1.0, ratio_ = 1.0, frac_ = 1.0, E_ = 1.0;
+  double pending_u_ = 0.0, pending_E_ = 1.0, last_u_ = -INFINITY;
+  bool have_pending_ = false;
+};
+
+// The root in (0, 1) of p'(t) for the cubic Hermite model p of V on [a, b] from the values and slopes
+// at both ends (ga = V'(a) < 0 < gb = V'(b): p' is a quadratic with one root there), as a point in u.
+double HermiteRoot(const Eval& a, double ga, const Eval& b, double gb) noexcept {
+  const double h = b.u - a.u;
+  const double c1 = h * ga, c2 = 3.0 * (b.value - a.value) - h * (2.0 * ga + gb),
+               c3 = 2.0 * (a.value - b.value) + h * (ga + gb);
+  // p'(t) = c1 + 2 c2 t + 3 c3 t^2, p'(0) < 0 < p'(1)
+  const double qa = 3.0 * c3, qb = 2.0 * c2, qc = c1;
+  double t = -ga / (gb - ga);  // the secant root of V' (the quadratic degenerate)
+  const double disc = qb * qb - 4.0 * qa * qc;
+  if (std::fabs(qa) > 1e-300 && disc >= 0.0) {
+    const double sq = std::sqrt(disc);
+    const double q = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));  // stable roots q / qa and qc / q
+    const double r1 = q / qa, r2 = q != 0.0 ? qc / q : -1.0;
+    // the root where p' crosses from - to +: p'' = qb + 2 qa t > 0
+    const double r = qb + 2.0 * qa * r1 > 0.0 ? r1 : r2;
+    if (r > 0.0 && r < 1.0) t = r;
+  }
+  constexpr double kEdge = 1e-3;  // a first guess at an end would only re-evaluate it
+  t = t < kEdge ? kEdge : (t > 1.0 - kEdge ? 1.0 - kEdge : t);
+  return a.u + h * t;
+}
 
 // The search state: problem, budget and the best point so far with its minimizers.
 class Search {
  public:
   Search(const QcqpProblem& P, const QcqpOptions& o, ExactSearchResult* r) noexcept : P_(P), o_(o), r_(r) {
-    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &pair_);
+    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &one_);
+#if defined(__AVX__)
+    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &two_);
+#endif
     r_->best.value = INFINITY;
     r_->evaluations = 0;
     r_->budget_exhausted = false;
@@ -36,95 +150,113 @@ class Search {
   bool cut() const noexcept { return cut_; }
   void SetGridLeft(int n) noexcept { grid_left_ = n; }
 
-  // V(u), dV/du with E = e^u; keeps the minimizers if the point is the best so far
+  // V(u), dV/du and d2V/du2 at one point (E = e^u); keeps the minimizers if it is the best so far
   void EvalAt(double u, double E, Eval* e) noexcept {
     const double Einv = 1.0 / E;
     const double ch = 0.5 * (E + Einv), sh = 0.5 * (E - Einv);  // Eq. (4); (14) holds by construction
     double dv;
     const double v = P_.TimeCost(ch, sh, &dv);
-    PairValue z;
-    EvalAxisPair(pair_, u, E, Einv, &z);
+    LaneValue<V2> z;
+    EvalLanes<V2, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
     e->u = u;
-    e->value = v + z.value;
-    e->dvalue = dv + z.dvalue;
-    e->dvalue_left = dv + z.dvalue_left;
+    e->value = v + (z.value[0] + z.value[1]);
+    e->dvalue = dv + (z.dvalue[0] + z.dvalue[1]);
+    e->dvalue_left = dv + (z.dvalue_left[0] + z.dvalue_left[1]);
+    e->d2value = P_.TimeCostCurvature(ch, sh) + (z.d2value[0] + z.d2value[1]);
     ++r_->evaluations;
-    if (e->value < r_->best.value) {
-      QcqpProblem::ValueAtU& b = r_->best;
-      b.u = u, b.value = e->value, b.dvalue = e->dvalue;
-      b.s[0] = z.s[0], b.s[1] = z.s[1], b.p[0] = z.p[0], b.p[1] = z.p[1];
-    }
+    Keep(*e, z.s[0], z.s[1], z.p[0], z.p[1]);
+  }
+  void EvalAt(double u, Eval* e) noexcept { EvalAt(u, std::exp(u), e); }
+
+  // V(u), dV/du at two grid points: in one pass of four lanes (x0, y0, x1, y1) where the target has
+  // 256-bit registers (AVX), else two passes of two lanes (four-lane vectors on SSE2 only spill)
+  void EvalTwo(double u0, double E0, double u1, double E1, Eval* e0, Eval* e1) noexcept {
+#if defined(__AVX__)
+    const V4 U = {u0, u0, u1, u1}, E = {E0, E0, E1, E1};
+    const V4 Einv = 1.0 / E;
+    LaneValue<V4> z;
+    EvalLanes<V4, false>(two_, U, E, Einv, &z);
+    Finish(u0, E0, Einv[0], z, 0, e0);
+    Finish(u1, E1, Einv[2], z, 2, e1);
+#else
+    LaneValue<V2> z0, z1;
+    const double Einv0 = 1.0 / E0, Einv1 = 1.0 / E1;
+    EvalLanes<V2, false>(one_, Splat<V2>(u0), Splat<V2>(E0), Splat<V2>(Einv0), &z0);
+    EvalLanes<V2, false>(one_, Splat<V2>(u1), Splat<V2>(E1), Splat<V2>(Einv1), &z1);
+    Finish(u0, E0, Einv0, z0, 0, e0);
+    Finish(u1, E1, Einv1, z1, 0, e1);
+#endif
+    r_->evaluations += 2;
   }
 
-  // Brent's safeguarded root search (inverse quadratic / secant steps, bisection fallback) on
-  // dV/du in [a, b] with dV(a) < 0 <= dV(b), V smooth inside.
-  Eval RefineBracket(Eval a, Eval b) noexcept {
+  // Safeguarded Newton on dV/du in [lo, hi] with dV(lo) < 0 <= dV(hi), V smooth inside, from x in
+  // (lo, hi): Newton's step with the analytic d2V/du2 while it stays inside the bracket and at least
+  // halves the step before last; else false position with the Illinois weighting (which also closes
+  // on a root at an end of the bracket, where V' may jump), kept at least the tolerance inside the
+  // bracket, or bisection if the bracket did not halve over the last two steps (d2V/du2 jumps where
+  // the active set of the per-dT QPs changes). Stops when the Newton step or the bracket falls below
+  // the tolerance; returns the last point evaluated (u = NaN if none).
+  Eval Refine(Eval lo, Eval hi, double x) noexcept {
     const double eps = std::numeric_limits<double>::epsilon();
-    Eval c = a;
-    double d = b.u - a.u, e = d;
+    Eval c;
+    double f_lo = lo.dvalue, f_hi = hi.dvalue;
+    double dx = hi.u - lo.u, dx_old = dx;
+    double width_1 = hi.u - lo.u, width_2 = INFINITY;  // the bracket one and two steps ago
+    int side = 0, repeats = 0;  // the end the last point replaced (-1 lo, +1 hi), how many times in a row
     for (int it = 0; it < o_.exact_max_refine_iterations; ++it) {
-      if ((b.dvalue > 0.0) == (c.dvalue > 0.0)) {
-        c = a;
-        d = e = b.u - a.u;
-      }
-      if (std::fabs(c.dvalue) < std::fabs(b.dvalue)) {
-        a = b;
-        b = c;
-        c = a;
-      }
-      const double tol = 2.0 * eps * std::fabs(b.u) + 0.5 * o_.exact_u_tolerance;
-      const double m = 0.5 * (c.u - b.u);
-      if (std::fabs(m) <= tol || b.dvalue == 0.0) break;
       if (!NeedBudget()) break;
-      if (std::fabs(e) >= tol && std::fabs(a.dvalue) > std::fabs(b.dvalue)) {
-        double p, q;
-        const double s = b.dvalue / a.dvalue;
-        if (a.u == c.u) {
-          p = 2.0 * m * s;  // secant
-          q = 1.0 - s;
-        } else {
-          const double qa = a.dvalue / c.dvalue, r = b.dvalue / c.dvalue;  // inverse quadratic
-          p = s * (2.0 * m * qa * (qa - r) - (b.u - a.u) * (r - 1.0));
-          q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
-        }
-        if (p > 0.0) q = -q; else p = -p;
-        if (2.0 * p < std::fmin(3.0 * m * q - std::fabs(tol * q), std::fabs(e * q))) {
-          e = d;
-          d = p / q;
-        } else {
-          d = m;
-          e = d;
-        }
+      EvalAt(x, &c);
+      if (c.dvalue == 0.0) break;
+      // the bracket; Illinois: halve the slope kept at an end that survived twice
+      const int new_side = c.dvalue < 0.0 ? -1 : 1;
+      repeats = new_side == side ? repeats + 1 : 1;
+      side = new_side;
+      if (side < 0) {
+        lo = c, f_lo = c.dvalue;
+        if (repeats > 1) f_hi *= 0.5;
       } else {
-        d = m;
-        e = d;
+        hi = c, f_hi = c.dvalue;
+        if (repeats > 1) f_lo *= 0.5;
       }
-      a = b;
-      const double u_next = b.u + (std::fabs(d) > tol ? d : (m > 0.0 ? tol : -tol));
-      EvalAt(u_next, std::exp(u_next), &b);
+      const double tol = 2.0 * eps * std::fabs(c.u) + 0.5 * o_.exact_u_tolerance;
+      const double width = hi.u - lo.u;
+      if (width <= 2.0 * tol) break;
+      const double step = c.d2value > 0.0 ? -c.dvalue / c.d2value : NAN;
+      if (std::fabs(step) <= tol) break;  // Newton converged
+      double xn = c.u + step;
+      if (!(xn > lo.u && xn < hi.u) || !(2.0 * std::fabs(step) <= std::fabs(dx_old))) {
+        if (width > 0.5 * width_2) {
+          xn = 0.5 * (lo.u + hi.u);
+        } else {
+          xn = lo.u - f_lo * width / (f_hi - f_lo);  // false position
+          xn = xn < lo.u + tol ? lo.u + tol : (xn > hi.u - tol ? hi.u - tol : xn);
+          if (!(xn > lo.u && xn < hi.u)) xn = 0.5 * (lo.u + hi.u);
+        }
+      }
+      width_2 = width_1;
+      width_1 = width;
+      dx_old = dx;
+      dx = xn - c.u;
+      x = xn;
     }
-    return b;
+    return c;
   }
 
   // One cell [a, b] of the search, V smooth inside (kinks are cell ends). A sign change of dV/du
-  // from - (right of a) to + (left of b) brackets a local minimum: refined, and the two parts on
-  // either side of it are checked as below (a bracket may hold three extrema). Otherwise the cubic
-  // Hermite model of V from the
-  // values and slopes at both ends is checked for an interior local minimum (a dip with two extrema
-  // inside the cell, which the sign test cannot see); if it has one, the cell is split there. At most
-  // kMaxSplitDepth levels.
+  // from - (right of a) to + (left of b) brackets a local minimum: refined (from the previous optimum
+  // if the bracket holds it, else from the cubic Hermite model's minimum), and the two parts on either
+  // side of it are checked as below (a bracket may hold three extrema). Otherwise the cubic Hermite
+  // model of V from the values and slopes at both ends is checked for an interior local minimum (a dip
+  // with two extrema inside the cell, which the sign test cannot see); if it has one, the cell is split
+  // there. At most kMaxSplitDepth levels.
   static constexpr int kMaxSplitDepth = 3;
   void Cell(const Eval& a, const Eval& b, double warm_u, int depth) noexcept {
     const double ga = a.dvalue, gb = b.dvalue_left;
     if (ga < 0.0 && gb >= 0.0) {
-      Eval lo = a, hi = b;
+      Eval hi = b;
       hi.dvalue = gb;
-      if (warm_u > lo.u && warm_u < hi.u && HasBudget()) {  // warm start: split at the previous optimum
-        Eval w;
-        EvalAt(warm_u, std::exp(warm_u), &w);
-        if (w.dvalue < 0.0) lo = w; else hi = w;
-      }
-      Eval root = RefineBracket(lo, hi);
+      const double x = warm_u > a.u && warm_u < b.u ? warm_u : HermiteRoot(a, ga, b, gb);
+      Eval root = Refine(a, hi, x);
       root.dvalue_left = root.dvalue;
       if (root.u > a.u && root.u < b.u) {
         Split(a, root, warm_u, depth + 1);
@@ -149,25 +281,28 @@ class Search {
       if (qb > 0.0) t_min = -qc / qb;  // p'' = qb > 0
     } else {
       const double disc = qb * qb - 4.0 * qa * qc;
-      if (disc > 0.0) {
-        // the root with p'' = qb + 2 qa t > 0
-        const double sq = std::sqrt(disc);
-        const double q = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));  // stable roots q / qa and qc / q
-        const double r1 = q / qa, r2 = q != 0.0 ? qc / q : -1.0;
-        t_min = qb + 2.0 * qa * r1 > 0.0 ? r1 : r2;
+      // p' from >= 0 to <= 0 has one root in (0, 1), a maximum; with both end slopes of one sign a
+      // minimum inside needs the vertex of p', -qb / (2 qa), inside (0, 1) (else p' is monotone there)
+      if (!(disc > 0.0) || (ga >= 0.0 && gb <= 0.0)) return;
+      if ((ga >= 0.0) == (gb >= 0.0) && !(qa > 0.0 ? (-qb > 0.0 && -qb < 2.0 * qa) : (-qb < 0.0 && -qb > 2.0 * qa))) {
+        return;
       }
+      // the root with p'' = qb + 2 qa t > 0
+      const double sq = std::sqrt(disc);
+      const double q = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));  // stable roots q / qa and qc / q
+      const double r1 = q / qa, r2 = q != 0.0 ? qc / q : -1.0;
+      t_min = qb + 2.0 * qa * r1 > 0.0 ? r1 : r2;
     }
     constexpr double kEdge = 1e-3;  // a model minimum at an end is the end itself
     if (!(t_min > kEdge && t_min < 1.0 - kEdge) || !NeedBudget()) return;
     Eval m;
-    const double um = a.u + h * t_min;
-    EvalAt(um, std::exp(um), &m);
+    EvalAt(a.u + h * t_min, &m);
     // a split point that is the best so far with a nonzero slope sits beside a minimum that the grid
     // could not bracket (both slopes of the cell > 0 around a dip; measured: 1 state in 20,000):
-    // secant steps on dV/du from it, starting from the model's curvature, until dV/du changes sign,
-    // then Brent on that bracket (at most kMaxFollowSteps steps)
+    // Newton steps on dV/du from it (the model's curvature where d2V/du2 <= 0), until dV/du changes
+    // sign, then the safeguarded Newton on that bracket (at most kMaxFollowSteps steps)
     if (m.value <= r_->best.value && m.dvalue != 0.0) {
-      double k = (qb + 2.0 * qa * t_min) / (h * h);  // p'' in u
+      double k = m.d2value > 0.0 ? m.d2value : (qb + 2.0 * qa * t_min) / (h * h);  // p'' in u
       Eval cur = m;
       constexpr int kMaxFollowSteps = 8;
       for (int it = 0; it < kMaxFollowSteps && k > 0.0; ++it) {
@@ -176,12 +311,14 @@ class Search {
         un = un < lo_u ? lo_u : (un > hi_u ? hi_u : un);
         if (un == cur.u || !NeedBudget()) break;
         Eval n;
-        EvalAt(un, std::exp(un), &n);
+        EvalAt(un, &n);
         if ((n.dvalue < 0.0) != (cur.dvalue < 0.0)) {
-          if (n.u < cur.u) RefineBracket(n, cur); else RefineBracket(cur, n);
+          const Eval& lo = n.u < cur.u ? n : cur;
+          const Eval& hi = n.u < cur.u ? cur : n;
+          Refine(lo, hi, HermiteRoot(lo, lo.dvalue, hi, hi.dvalue));
           break;
         }
-        k = (n.dvalue - cur.dvalue) / (n.u - cur.u);  // secant curvature
+        k = n.d2value > 0.0 ? n.d2value : (n.dvalue - cur.dvalue) / (n.u - cur.u);  // else the secant's
         if (n.value <= cur.value) cur = n;
       }
     }
@@ -190,10 +327,36 @@ class Search {
   }
 
  private:
+  // a grid point from lanes i, i + 1 of z: the duration terms added, the best kept
+  template <class V>
+  void Finish(double u, double E, double Einv, const LaneValue<V>& z, int i, Eval* e) noexcept {
+    const double ch = 0.5 * (E + Einv), sh = 0.5 * (E - Einv);  // Eq. (4)
+    double dv;
+    const double v = P_.TimeCost(ch, sh, &dv);
+    e->u = u;
+    e->value = v + (z.value[i] + z.value[i + 1]);
+    e->dvalue = dv + (z.dvalue[i] + z.dvalue[i + 1]);
+    e->dvalue_left = dv + (z.dvalue_left[i] + z.dvalue_left[i + 1]);
+    e->d2value = NAN;
+    Keep(*e, z.s[i], z.s[i + 1], z.p[i], z.p[i + 1]);
+  }
+
+  // the best point so far, with its minimizers
+  void Keep(const Eval& e, double s_x, double s_y, double p_x, double p_y) noexcept {
+    if (e.value < r_->best.value) {
+      QcqpProblem::ValueAtU& b = r_->best;
+      b.u = e.u, b.value = e.value, b.dvalue = e.dvalue;
+      b.s[0] = s_x, b.s[1] = s_y, b.p[0] = p_x, b.p[1] = p_y;
+    }
+  }
+
   const QcqpProblem& P_;
   const QcqpOptions& o_;
   ExactSearchResult* r_;
-  AxisPair pair_;
+  AxisLanes<V2> one_;
+#if defined(__AVX__)
+  AxisLanes<V4> two_;
+#endif
   int grid_left_ = 0;  // grid points and kinks not yet evaluated
   bool cut_ = false;   // refinement wanted an evaluation beyond the budget
 };
@@ -202,63 +365,30 @@ class Search {
 
 void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, ExactSearchResult* result) noexcept {
   Search search(P, o, result);
-  const double u_lo = P.u_min(), u_hi = P.u_max();
-  const double E_lo = std::exp(u_lo);
-  Eval prev, cur;
-  search.EvalAt(u_lo, E_lo, &prev);
-  const double span = u_hi - u_lo;
-  if (span > 1e-14) {
-    int n = static_cast<int>(std::ceil(span / o.exact_grid_step)) + 1;
-    n = n < 2 ? 2 : (n > o.exact_max_grid_points ? o.exact_max_grid_points : n);
-    const double h = span / (n - 1);
-    // At u = 0 the CoP has no lever (its effect grows like u), and at a u_min set by the
-    // swing-velocity limits the step interval collapses; V can dip sharply right after such a
-    // point (measured: V' from +8e8 to -3e7 within u = 5e-4 as the CoP saturates, then a local
-    // minimum at u = 0.004), so the first cell gets geometric points u_lo + h R^-k, k = n_sub..1,
-    // R = 2^kSubLog2, down to kMinSubStep in u (0.03 ms).
-    // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8)
-    constexpr int kSubLog2 = 3;
-    constexpr double kMinSubStep = 1e-4;
-    // This also holds for a u_lo just above 0 (t_e just below T_min; measured: u_lo = 1.3e-5, V' from
-    // +4e8 to -1.6e8 by u = 0.006, minimum at u = 0.035, missed by the plain grid under a 2 m/s push
-    // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < h counts as degenerate.
-    const bool special_start = u_lo < h || u_lo > P.u_duration_min();
-    int n_sub = 0;
-    if (special_start) {
-      while (n_sub < 12 && h * std::ldexp(1.0, -kSubLog2 * (n_sub + 1)) >= kMinSubStep) ++n_sub;
-    }
-    // e^u by running products: one exp for e^{h R^-n_sub}, raised to the R-th power per sub-point
-    double r_sub = std::exp(std::ldexp(h, -kSubLog2 * n_sub));
-    double ratio = std::exp(h);
-    if (!(std::isfinite(warm_u) && warm_u > u_lo && warm_u < u_hi)) warm_u = -1.0;
-    double E = E_lo, frac = std::ldexp(1.0, -kSubLog2 * n_sub);
-    int kink = 0;
-    for (int j = 1 - n_sub; j < n; ++j) {
-      double u, E_u;
-      if (j <= 0) {  // geometric sub-points of the first cell
-        u = u_lo + h * frac;
-        E_u = E_lo * r_sub;
-        for (int k = 0; k < kSubLog2; ++k) r_sub *= r_sub;
-        frac = std::ldexp(frac, kSubLog2);
-      } else {
-        E *= ratio;
-        u = j == n - 1 ? u_hi : u_lo + j * h;
-        E_u = j == n - 1 ? std::exp(u_hi) : E;
-      }
-    // the kinks of V' are search points too, so that V is smooth inside every cell
-      while (kink < P.num_kinks() && P.kink(kink) < u) {
-        const double uk = P.kink(kink++);
-        if (uk <= prev.u) continue;
-        search.EvalAt(uk, std::exp(uk), &cur);
-        search.SetGridLeft((n - j) + (P.num_kinks() - kink));
-        search.Cell(prev, cur, warm_u, 0);
-        prev = cur;
-      }
-      search.EvalAt(u, E_u, &cur);
-      search.SetGridLeft((n - 1 - j) + (P.num_kinks() - kink));
-      search.Cell(prev, cur, warm_u, 0);
-      prev = cur;
-    }
+  GridPoints grid(P, o);
+  if (!(std::isfinite(warm_u) && warm_u > P.u_min() && warm_u < P.u_max())) warm_u = -1.0;
+  // The grid in chunks: every point of a chunk is evaluated first, two per pass (independent passes,
+  // which the CPU overlaps), then its cells are checked in order. pts[0] is the last point of the
+  // previous chunk (u_min for the first).
+  constexpr int kChunk = 64;
+  Eval pts[kChunk + 1];
+  double us[kChunk + 1], Es[kChunk + 1];
+  int n = 0;  // points of this chunk after pts[0]
+  us[0] = grid.u_lo(), Es[0] = grid.E_lo();
+  bool first = true;
+  for (;;) {
+    n = 0;
+    while (n < kChunk && grid.Next(&us[n + 1], &Es[n + 1])) ++n;
+    // the first chunk evaluates u_min too
+    const int begin = first ? 0 : 1;
+    int k = begin;
+    for (; k + 1 <= n; k += 2) search.EvalTwo(us[k], Es[k], us[k + 1], Es[k + 1], &pts[k], &pts[k + 1]);
+    if (k == n) search.EvalAt(us[k], Es[k], &pts[k]);
+    first = false;
+    search.SetGridLeft(grid.Remaining());
+    for (int j = 1; j <= n; ++j) search.Cell(pts[j - 1], pts[j], warm_u, 0);
+    if (n < kChunk) break;
+    pts[0] = pts[n], us[0] = us[n], Es[0] = Es[n];
   }
   search.SetGridLeft(0);
   result->budget_exhausted = search.cut();

@@ -47,8 +47,10 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   sigma_t_sh_ = o.weights.sigma_t_sh;
 
   // x axis
-  // touchdown state of the periodic reference gait (lip/periodic_gait.h), one tanh for both axes
-  const double tanh_half = std::tanh(0.5 * omega_ * st.T_ref);
+  // touchdown state of the periodic reference gait (lip/periodic_gait.h), one tanh for both axes;
+  // tanh(x/2) = -m / (2 + m), m = e^-x - 1 (shared with the DCM preview's kappa below)
+  const double expm1_neg = std::expm1(-omega_ * st.T_ref);
+  const double tanh_half = -expm1_neg / (2.0 + expm1_neg);
   lip::PeriodicGaitAxis gx, gy;
   gx.end.c = 0.5 * st.s_x_ref;
   gx.end.cdot = omega_ * 0.5 * st.s_x_ref / tanh_half;
@@ -98,7 +100,7 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   }
 
   // constants of the per-dT subproblems
-  const double kappa = o.dcm_preview ? 1.0 - std::exp(-omega_ * st.T_ref) : 1.0;
+  const double kappa = o.dcm_preview ? -expm1_neg : 1.0;  // 1 - e^{-omega T_ref}
   for (Axis& a : axis_) {
     a.pb = linearized_ ? 0.0 : 1.0;
     a.c0 = linearized_ ? a.c_e - a.p_e : a.c_e;
@@ -135,7 +137,12 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
         if (uk > u_min_ && uk < u_max_) kinks_[num_kinks_++] = uk;
       }
     }
-    std::sort(kinks_, kinks_ + num_kinks_);
+    for (int i = 1; i < num_kinks_; ++i) {  // insertion sort of at most four
+      const double k = kinks_[i];
+      int j = i;
+      for (; j > 0 && kinks_[j - 1] > k; --j) kinks_[j] = kinks_[j - 1];
+      kinks_[j] = k;
+    }
   }
   return true;
 }
@@ -170,8 +177,8 @@ void QcqpProblem::Value(double u, double E, ValueAtU* out) const noexcept {
   const double v = TimeCost(ch, sh, &dv);
   AxisPair pair;
   PackAxes(axis_[0], axis_[1], omega_, velocity_relaxed_, &pair);
-  PairValue z;
-  EvalAxisPair(pair, u, E, Einv, &z);
+  LaneValue<V2> z;
+  EvalLanes<V2, true>(pair, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
   for (int i = 0; i < 2; ++i) {
     out->s[i] = z.s[i];
     out->p[i] = z.p[i];
@@ -179,8 +186,9 @@ void QcqpProblem::Value(double u, double E, ValueAtU* out) const noexcept {
     out->p_active[i] = z.p[i] <= axis_[i].p_min ? -1 : (z.p[i] >= axis_[i].p_max ? 1 : 0);
   }
   out->u = u;
-  out->value = v + z.value;
-  out->dvalue = dv + z.dvalue;
+  out->value = v + (z.value[0] + z.value[1]);
+  out->dvalue = dv + (z.dvalue[0] + z.dvalue[1]);
+  out->d2value = TimeCostCurvature(ch, sh) + (z.d2value[0] + z.d2value[1]);
 }
 
 double QcqpProblem::ValueAndSlope(double u, double E, double* dvalue) const noexcept {
@@ -297,7 +305,8 @@ double QcqpProblem::MaxViolation(const QcqpSolution& x) const noexcept {
   v = std::max(v, std::fabs(x.T - t_e_ - x.delta_T));
   const double u = omega_ * x.delta_T;
   v = std::max({v, (u_duration_min_ - u) / omega_, (u - u_max_) / omega_});  // Eq. (13), in s
-  v = std::max(v, std::fabs(x.t_sh - 0.5 * (std::exp(u) - std::exp(-u))));  // t_sh consistent with dT
+  const double E = std::exp(u);
+  v = std::max(v, std::fabs(x.t_sh - 0.5 * (E - 1.0 / E)));  // t_sh consistent with dT
   if (!velocity_relaxed_) {
     for (int i = 0; i < 2; ++i) {
       const Axis& a = axis_[i];

@@ -110,6 +110,50 @@ TEST_P(QcqpProblemForms, ValueSlopeMatchesCentralDifferencesAwayFromKinks) {
   EXPECT_LT(worst, 4e-6);
 }
 
+// The analytic d2V/du2 (the exact search's Newton steps) against central differences of the analytic
+// dV/du, inside an active set; also where s rides a swing-velocity bound (s = f + v dT), counted.
+TEST_P(QcqpProblemForms, ValueCurvatureMatchesCentralDifferencesOfTheSlopeInsideAnActiveSet) {
+  const QcqpOptions o = Options();
+  double worst = 0.0;
+  int tested = 0, on_velocity_bound = 0;
+  for (const QcqpState& st : testing::RandomStates(300, 29)) {
+    QcqpProblem P;
+    ASSERT_TRUE(P.Setup(o, st));
+    for (int k = 1; k < 20; ++k) {
+      const double u = P.u_min() + (P.u_max() - P.u_min()) * k / 20.0, h = 1e-5;
+      if (u - h < P.u_min() || u + h > P.u_max()) continue;
+      bool near_kink = false;
+      for (int j = 0; j < P.num_kinks(); ++j) near_kink |= std::fabs(P.kink(j) - u) < 2 * h;
+      if (near_kink) continue;
+      QcqpProblem::ValueAtU v0, vp, vm;
+      P.Value(u, std::exp(u), &v0);
+      P.Value(u + h, std::exp(u + h), &vp);
+      P.Value(u - h, std::exp(u - h), &vm);
+      bool same = true;
+      for (int i = 0; i < 2; ++i) {
+        same &= vp.s_active[i] == vm.s_active[i] && vp.p_active[i] == vm.p_active[i];
+        same &= v0.s_active[i] == vm.s_active[i] && v0.p_active[i] == vm.p_active[i];
+      }
+      if (!same) continue;
+      for (int i = 0; i < 2; ++i) {
+        const QcqpProblem::Axis& a = P.axis(i);
+        const double dT = u / P.omega();
+        const bool lo_v = a.f + a.v_min * dT > a.s_min, hi_v = a.f + a.v_max * dT < a.s_max;
+        on_velocity_bound += !P.velocity_relaxed() && ((v0.s_active[i] < 0 && lo_v) || (v0.s_active[i] > 0 && hi_v));
+      }
+      const double fd = (vp.dvalue - vm.dvalue) / (2 * h);
+      worst = std::max(worst, std::fabs(fd - v0.d2value) / (std::fabs(v0.d2value) + 1e5));
+      ++tested;
+    }
+  }
+  std::printf("measured d2V/du2 relative error %.3g over %d points (%d axis-points on a velocity bound)\n", worst,
+              tested, on_velocity_bound);
+  EXPECT_GT(tested, 2000);
+  EXPECT_GT(on_velocity_bound, 50);
+  // measured 1.24e-6 (true form; linearized 1.5e-9), central differences h = 1e-5, relative to |V''| + 1e5; 10x
+  EXPECT_LT(worst, 1.3e-5);
+}
+
 INSTANTIATE_TEST_SUITE_P(AllForms, QcqpProblemForms,
                          ::testing::Values(FormCase{BilinearForm::kTrue, FinalComReference::kReferenceStep},
                                            FormCase{BilinearForm::kLinearized, FinalComReference::kReferenceStep},

@@ -70,8 +70,8 @@ TEST(QcqpRandomStates, ExactSatisfiesKktOfTheFixedDurationSubproblemAndIsLocally
       worst_kkt = std::max(worst_kkt, residual(g_s, s[i], qp.s_lo, qp.s_hi) / scale);
       worst_kkt = std::max(worst_kkt, residual(g_p, p[i], qp.p_lo, qp.p_hi) / scale);
     }
-    // the search's two-lane evaluator (EvalAxisPair) against the scalar one (QcqpProblem::Value) and
-    // the cost on the full X (Objective), at the returned duration
+    // the value function (QcqpProblem::Value, the baseline-x86-64 build of the lane evaluator the search
+    // runs, with AVX2 if GAITSYNTH_AVX2) against the cost on the full X (Objective), at the returned duration
     QcqpProblem::ValueAtU at;
     P.Value(u, std::exp(u), &at);
     worst_value_gap = std::max(worst_value_gap, std::fabs(at.value - sum.cost) / std::max(1.0, sum.cost));

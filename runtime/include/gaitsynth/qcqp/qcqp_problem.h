@@ -91,11 +91,16 @@ class QcqpProblem {
     *d_du = sigma_t_ch_ * rc * t_sh + sigma_t_sh_ * rs * t_ch;
     return 0.5 * (sigma_t_ch_ * rc * rc + sigma_t_sh_ * rs * rs);
   }
+  // ... and its second derivative along u
+  double TimeCostCurvature(double t_ch, double t_sh) const noexcept {
+    return sigma_t_ch_ * (t_sh * t_sh + (t_ch - t_ch_ref_) * t_ch) + sigma_t_sh_ * (t_ch * t_ch + (t_sh - t_sh_ref_) * t_sh);
+  }
 
   // Value function V(u) = min over (s, p) of the cost at fixed u, its derivative dV/du (envelope
-  // theorem, including the motion of active swing-velocity bounds), and the minimizers.
+  // theorem, including the motion of active swing-velocity bounds), its second derivative inside the
+  // active set at u (Value only; the exact search's Newton steps), and the minimizers.
   struct ValueAtU {
-    double u = 0, value = 0, dvalue = 0;
+    double u = 0, value = 0, dvalue = 0, d2value = 0;
     double s[2] = {0, 0}, p[2] = {0, 0};
     int s_active[2] = {0, 0}, p_active[2] = {0, 0};
   };
