@@ -2,7 +2,7 @@
 // desired point at a new phase, and the naive (N + L) rebuild beside them. Arguments: N = 100 and 200 reference
 // points, kernel length scale l = 100 (the trained model's) and 500 (the synthetic test model's); the feature
 // rank r (counter "rank") depends on l, not on N.
-//   build-*/bench/kmp_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+//   build-*/bench/kmp_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -45,6 +45,7 @@ std::vector<KmpDesiredPoint> SwingPoints(double start_phase) {
 void BM_KmpQueryPositionVelocity(benchmark::State& state) {
   const Kmp& kmp = ModelWithPoints(state);
   state.counters["rank"] = kmp.rank();
+  state.counters["centers"] = kmp.num_query_centers();
   KmpAdaptation w(kmp);
   const auto pts = SwingPoints(0.0);
   w.Adapt(pts.data(), 3);
@@ -78,6 +79,26 @@ void BM_KmpSetDesiredValuesAtFixedPhases(benchmark::State& state) {
 }
 BENCHMARK(BM_KmpSetDesiredValuesAtFixedPhases)->Apply(Sizes);
 
+// (b) with a new covariance every call: the 6L Schur factor cannot be re-used (the path above re-uses it while
+// the covariances repeat, as in the planner's hard constraints)
+void BM_KmpSetDesiredValuesNewCovariances(benchmark::State& state) {
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
+  KmpAdaptation w(kmp);
+  const auto pts = SwingPoints(0.0);
+  w.Adapt(pts.data(), 3);
+  Vector6d means[3];
+  Matrix6d covs[3];
+  for (int j = 0; j < 3; ++j) means[j] = pts[j].mean, covs[j] = pts[j].covariance;
+  int i = 0;
+  for (auto _ : state) {
+    means[0](0) = 0.12 + 1e-4 * (i & 7);
+    covs[2](0, 0) = 1e-10 * (1.0 + 1e-3 * (++i & 1));  // the via-point's tolerance changed
+    benchmark::DoNotOptimize(w.SetDesiredValues(means, covs));
+  }
+}
+BENCHMARK(BM_KmpSetDesiredValuesNewCovariances)->Apply(Sizes);
+
 void BM_KmpSetDesiredPhasesNewStartPhase(benchmark::State& state) {
   const Kmp& kmp = ModelWithPoints(state);
   state.counters["rank"] = kmp.rank();
@@ -91,6 +112,20 @@ void BM_KmpSetDesiredPhasesNewStartPhase(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_KmpSetDesiredPhasesNewStartPhase)->Apply(Sizes)->Unit(benchmark::kMicrosecond);
+
+// (c) in full: the new phase and then the values (what a re-plan after a duration change calls)
+void BM_KmpAdaptNewStartPhase(benchmark::State& state) {
+  const Kmp& kmp = ModelWithPoints(state);
+  state.counters["rank"] = kmp.rank();
+  KmpAdaptation w(kmp);
+  auto pts = SwingPoints(0.2);
+  w.Adapt(pts.data(), 3);
+  for (auto _ : state) {
+    pts[1].phase = pts[1].phase < 0.4 ? pts[1].phase + 1e-3 : 0.2;
+    benchmark::DoNotOptimize(w.Adapt(pts.data(), 3));
+  }
+}
+BENCHMARK(BM_KmpAdaptNewStartPhase)->Apply(Sizes)->Unit(benchmark::kMicrosecond);
 
 void BM_KmpNaiveRebuildAndSolve(benchmark::State& state) {
   const Kmp& kmp = ModelWithPoints(state);

@@ -14,9 +14,6 @@
 namespace gaitsynth {
 namespace {
 
-// The powers E^m of the uniform-grid query are re-anchored by a direct exp every this many steps, bounding the
-// accumulated rounding to ~32 ulp per kernel value (measured in kmp_prediction_test).
-constexpr int kReanchorSteps = 32;
 // Absolute deviation from s_0 + n h below which the phases count as a uniform grid.
 constexpr double kUniformTolerance = 1e-15;
 // Relative symmetry tolerance of a desired covariance.
@@ -76,6 +73,17 @@ bool CholeskyInPlace(SmallMatrix* a, int n) noexcept {
     for (int i = 0; i < j; ++i) m(i, j) = 0.0;
   }
   return true;
+}
+
+// A desired covariance (top-left D x D): finite, symmetric to kSymmetryTolerance, positive definite.
+template <int D>
+KmpStatus CheckCovariance(const Matrix6d& full) noexcept {
+  const Eigen::Matrix<double, D, D> cov = full.topLeftCorner<D, D>();
+  if (!cov.allFinite()) return KmpStatus::kNonFiniteInput;
+  const double scale = std::max(1.0, cov.cwiseAbs().maxCoeff());
+  if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > kSymmetryTolerance * scale) return KmpStatus::kNotPositiveDefinite;
+  if (Eigen::LLT<Eigen::Matrix<double, D, D>>(cov).info() != Eigen::Success) return KmpStatus::kNotPositiveDefinite;
+  return KmpStatus::kOk;
 }
 
 void ValidateReference(const KmpReference& r, const KmpHyperparameters& h) {
@@ -146,17 +154,14 @@ Kmp::Kmp(const KmpReference& reference, const KmpHyperparameters& hyperparameter
   mean_ = reference.mean;
   sigma_ = reference.covariance;
   l_ = hyper_.length_scale;
-  support_radius_ = std::sqrt(-std::log(kTruncation) / l_);
 
-  // uniform grid: the query replaces N exps by a recurrence
-  s0_ = phases_.front();
-  h_ = (phases_.back() - s0_) / (num_points_ - 1);
+  // uniform grid (informational since the query sums over the pivot points)
+  const double s0 = phases_.front();
+  const double h = (phases_.back() - s0) / (num_points_ - 1);
   uniform_ = true;
   for (int i = 0; i < num_points_; ++i) {
-    if (std::abs(phases_[i] - (s0_ + i * h_)) > kUniformTolerance) uniform_ = false;
+    if (std::abs(phases_[i] - (s0 + i * h)) > kUniformTolerance) uniform_ = false;
   }
-  gauss_table_.resize(num_points_);
-  for (int m = 0; m < num_points_; ++m) gauss_table_[m] = std::exp(-l_ * h_ * h_ * m * m);
 
   // pivoted Cholesky of K_2 (candidates i = orders n + o: point n, derivative order o), greedy on the residual
   // variance relative to the prior variance (1 for k, 2 l for d2k/dadb), until all are below kPivotTolerance
@@ -221,6 +226,8 @@ Kmp::Kmp(const KmpReference& reference, const KmpHyperparameters& hyperparameter
   Eigen::LLT<Eigen::MatrixXd> llt_mean(identity + gram / hyper_.lambda_mean);
   if (llt_mean.info() != Eigen::Success) throw Error("Kmp: K + lambda_mean Sigma is not positive definite");
   p_inv_ = llt_mean.solve(identity);
+  // exactly symmetric: SetDesiredPhases reads its rows as columns (contiguous)
+  p_inv_ = (0.5 * (p_inv_ + p_inv_.transpose())).eval();
   w0_ = llt_mean.solve(b / hyper_.lambda_mean);
   Eigen::LLT<Eigen::MatrixXd> llt_cov(identity + gram / hyper_.lambda_covariance);
   if (llt_cov.info() != Eigen::Success) throw Error("Kmp: K + lambda_covariance Sigma is not positive definite");
@@ -234,6 +241,40 @@ Kmp::Kmp(const KmpReference& reference, const KmpHyperparameters& hyperparameter
   x0_ = Eigen::VectorXd::Zero(n_);
   for (int p = 0; p < r; ++p) {
     for (int c = 0; c < 3; ++c) x0_[dim * pivot_point_[p] + 3 * pivot_order_[p] + c] = c0_[r * c + p];
+  }
+  // query centers: the distinct pivot points (the dual weights are zero elsewhere), then the desired-point slots
+  std::vector<int> center_of_point(num_points_, -1);
+  for (int p = 0; p < r; ++p) center_of_point[pivot_point_[p]] = 0;
+  for (int n = 0; n < num_points_; ++n) {
+    if (center_of_point[n] < 0) continue;
+    center_of_point[n] = num_centers_++;
+    center_point_.push_back(n);
+  }
+  pivot_center_.resize(r);
+  for (int p = 0; p < r; ++p) pivot_center_[p] = center_of_point[pivot_point_[p]];
+  // uniform grid: the first center at or above each grid point, the largest index gap and exp(-l h^2 m^2)
+  first_center_.assign(num_points_ + 1, num_centers_);
+  for (int n = num_points_ - 1, mc = num_centers_; n >= 0; --n) {
+    while (mc > 0 && center_point_[mc - 1] >= n) --mc;
+    first_center_[n] = mc;
+  }
+  for (int mc = 1; mc < num_centers_; ++mc) max_gap_ = std::max(max_gap_, center_point_[mc] - center_point_[mc - 1]);
+  if (num_centers_ > 0) max_gap_ = std::max({max_gap_, center_point_.front(), num_points_ - 1 - center_point_.back()});
+  recurrence_ = uniform_ && max_gap_ <= kMaxRecurrenceGap;
+  s0_ = s0;
+  h_ = h;
+  gauss_table_.resize(num_points_);
+  for (int n = 0; n < num_points_; ++n) gauss_table_[n] = std::exp(-l_ * h * h * n * n);
+  // room for a full chunk from the first desired slot (the uniform-grid query starts its exp chunk there)
+  static_assert(kKmpMaxDesiredPoints <= kQueryChunk, "desired slots fit one chunk");
+  center_capacity_ = (num_centers_ + 2 * kQueryChunk - 1) / kQueryChunk * kQueryChunk;
+  center_phase0_ = Eigen::VectorXd::Zero(center_capacity_);
+  center_weight0_ = Eigen::VectorXd::Zero(6 * center_capacity_);
+  for (int p = 0; p < r; ++p) {
+    center_phase0_[pivot_center_[p]] = phases_[pivot_point_[p]];
+    for (int c = 0; c < 3; ++c) {
+      center_weight0_[(3 * pivot_order_[p] + c) * center_capacity_ + pivot_center_[p]] = c0_[r * c + p];
+    }
   }
   // eq. (18) at the reference points: (K + lambda Sigma) alpha = U, so alpha_n = (lambda Sigma_n)^-1 (mu_n - xi(s_n))
   alpha_.resize(n_);
@@ -287,51 +328,6 @@ void Kmp::ToPivotDual(double* v) const noexcept {
   }
 }
 
-template <class F>
-void Kmp::VisitSupport(double s, F&& f) const noexcept {
-  const int n_pts = num_points_;
-  const double* sp = phases_.data();
-  const double l = l_;
-  if (uniform_) {
-    // nearest grid point n0, then outward (|d| grows, k decreases monotonically):
-    // k(s, s_{n0 +- m}) = exp(-l (d0 -+ m h)^2) = k0 E^(+-m) g_m, E = exp(2 l d0 h), g_m = exp(-l h^2 m^2) tabulated
-    int n0 = static_cast<int>(std::lround((s - s0_) / h_));
-    n0 = std::clamp(n0, 0, n_pts - 1);
-    const double d0 = s - sp[n0];
-    const double k0 = std::exp(-l * d0 * d0);
-    const double c = 2.0 * l * d0 * h_;
-    const double* g = gauss_table_.data();
-    f(n0, d0, k0);
-    const double e_up = std::exp(c);
-    double em = 1.0;
-    for (int n = n0 + 1, m = 1; n < n_pts; ++n, ++m) {
-      // E^m by products, re-anchored by a direct exp every kReanchorSteps: relative error <= kReanchorSteps ulp
-      em = (m % kReanchorSteps == 0) ? std::exp(c * m) : em * e_up;
-      const double k = k0 * em * g[m];
-      if (k < kTruncation) break;
-      f(n, s - sp[n], k);
-    }
-    const double e_down = 1.0 / e_up;
-    em = 1.0;
-    for (int n = n0 - 1, m = 1; n >= 0; --n, ++m) {
-      em = (m % kReanchorSteps == 0) ? std::exp(-c * m) : em * e_down;
-      const double k = k0 * em * g[m];
-      if (k < kTruncation) break;
-      f(n, s - sp[n], k);
-    }
-    return;
-  }
-  // general phases: the window |s - s_n| <= radius where k >= kTruncation
-  const double* lo = std::lower_bound(sp, sp + n_pts, s - support_radius_);
-  const double* hi = std::upper_bound(sp, sp + n_pts, s + support_radius_);
-  for (const double* p = lo; p < hi; ++p) {
-    const double d = s - *p;
-    const double k = std::exp(-l * d * d);
-    if (k >= kTruncation) f(static_cast<int>(p - sp), d, k);
-  }
-}
-
-
 // ---------------------------------------------------------------------------------------------------------------
 // KmpAdaptation: the per-swing workspace.
 //
@@ -349,12 +345,15 @@ KmpAdaptation::KmpAdaptation(const Kmp& kmp) : kmp_(&kmp) {
   g_mean_ = Eigen::MatrixXd::Zero(r3, dl);
   z_cov_ = Eigen::MatrixXd::Zero(r3, dl);
   s0_mean_ = SmallMatrix::Zero(dl, dl);
+  chol_mean_ = SmallMatrix::Zero(dl, dl);
   chol_cov_ = SmallMatrix::Zero(dl, dl);
   base_at_points_ = SmallVector::Zero(dl);
   y_ = SmallVector::Zero(dl);
   c_ = kmp.c0_;
   x_ = kmp.x0_;
-  x_scratch_ = kmp.x0_;
+  center_phase_ = kmp.center_phase0_;
+  center_weight_ = kmp.center_weight0_;
+  rows_scratch_ = Eigen::VectorXd::Zero(kmp.rank_ * 3 * dim);
   phi_s_ = Eigen::MatrixXd::Zero(kmp.rank_, kmp.orders_);
   z_s_ = Eigen::MatrixXd::Zero(r3, dim);
   for (auto& c : covariances_) c.setIdentity();
@@ -383,6 +382,112 @@ void KmpAdaptation::Scatter(const Eigen::VectorXd& c, Eigen::VectorXd* x) const 
   }
 }
 
+void KmpAdaptation::FillCenterWeights() noexcept {
+  const Kmp& m = *kmp_;
+  const int r = m.rank_;
+  const int cap = m.center_capacity_;
+  const int dim = m.output_dim_;
+  double* w = center_weight_.data();
+  // pivot p: weight of order o_p, axis c at center m_p (the other order's weight of a point stays 0 if not a pivot),
+  // and the same on the reference slots x_ (for tests)
+  double* x = x_.data();
+  for (int p = 0; p < r; ++p) {
+    double* slot = w + 3 * m.pivot_order_[p] * cap + m.pivot_center_[p];
+    const double c0 = c_[p], c1 = c_[r + p], c2 = c_[2 * r + p];
+    slot[0] = c0, slot[cap] = c1, slot[2 * cap] = c2;
+    double* xs = x + dim * m.pivot_point_[p] + 3 * m.pivot_order_[p];
+    xs[0] = c0, xs[1] = c1, xs[2] = c2;
+  }
+  // desired point j: y_j = [order 0; order 1] (order 1 zero for position-only outputs)
+  for (int j = 0; j < kKmpMaxDesiredPoints; ++j) {
+    const int slot = m.num_centers_ + j;
+    for (int q = 0; q < 6; ++q) w[q * cap + slot] = (values_set_ && j < count_ && q < dim) ? y_[dim * j + q] : 0.0;
+  }
+}
+
+template <int W>
+void KmpAdaptation::BackSubstitutePivots(double* rows) const noexcept {
+  // L_P^T x = b for W right-hand sides at once, row i of x: (b_i - sum_{k > i} L(k, i) x_k) / L(i, i); the column
+  // L(i+1.., i) is contiguous and each row update is a W-wide axpy (vectorized, no reassociation)
+  const Kmp& m = *kmp_;
+  const int r = m.rank_;
+  const double* l = m.l_pivot_.data();
+  for (int i = r - 1; i >= 0; --i) {
+    // two partial sums (even / odd k) halve the dependency chain of the accumulation
+    double acc[W], acc2[W];
+    for (int w = 0; w < W; ++w) acc[w] = rows[W * i + w], acc2[w] = 0.0;
+    const double* li = l + static_cast<std::ptrdiff_t>(i) * r;
+    int k = i + 1;
+    for (; k + 1 < r; k += 2) {
+      const double lk0 = li[k], lk1 = li[k + 1];
+      const double* x0 = rows + W * k;
+      const double* x1 = x0 + W;
+      for (int w = 0; w < W; ++w) acc[w] -= lk0 * x0[w];
+      for (int w = 0; w < W; ++w) acc2[w] -= lk1 * x1[w];
+    }
+    if (k < r) {
+      const double* x0 = rows + W * k;
+      for (int w = 0; w < W; ++w) acc[w] -= li[k] * x0[w];
+    }
+    const double inv = 1.0 / li[i];
+    for (int w = 0; w < W; ++w) rows[W * i + w] = (acc[w] + acc2[w]) * inv;
+  }
+}
+
+namespace {
+
+// Two dot products of one segment with two vectors in one pass, vectorized with Eigen's packet primitives
+// (SSE2 / AVX / NEON, whatever the build targets): sum_k a_k u_k and sum_k a_k v_k.
+inline void DualDot(const double* a, const double* u, const double* v, int n, double* du, double* dv) noexcept {
+  namespace ei = Eigen::internal;
+  using Packet = ei::packet_traits<double>::type;
+  constexpr int kP = ei::packet_traits<double>::size;
+  Packet su0 = ei::pset1<Packet>(0.0), su1 = su0, sv0 = su0, sv1 = su0;
+  int k = 0;
+  for (; k + 2 * kP <= n; k += 2 * kP) {
+    const Packet a0 = ei::ploadu<Packet>(a + k), a1 = ei::ploadu<Packet>(a + k + kP);
+    su0 = ei::pmadd(a0, ei::ploadu<Packet>(u + k), su0);
+    su1 = ei::pmadd(a1, ei::ploadu<Packet>(u + k + kP), su1);
+    sv0 = ei::pmadd(a0, ei::ploadu<Packet>(v + k), sv0);
+    sv1 = ei::pmadd(a1, ei::ploadu<Packet>(v + k + kP), sv1);
+  }
+  double ru = ei::predux(ei::padd(su0, su1)), rv = ei::predux(ei::padd(sv0, sv1));
+  for (; k < n; ++k) ru += a[k] * u[k], rv += a[k] * v[k];
+  *du = ru;
+  *dv = rv;
+}
+
+// The same for four segments a_q = a + q stride at once (u and v loaded once for all four): 8 accumulators.
+inline void QuadDualDot(const double* a, std::ptrdiff_t stride, const double* u, const double* v, int n, double* du,
+                        double* dv) noexcept {
+  namespace ei = Eigen::internal;
+  using Packet = ei::packet_traits<double>::type;
+  constexpr int kP = ei::packet_traits<double>::size;
+  const double* a0 = a;
+  const double* a1 = a + stride;
+  const double* a2 = a + 2 * stride;
+  const double* a3 = a + 3 * stride;
+  Packet su0 = ei::pset1<Packet>(0.0), su1 = su0, su2 = su0, su3 = su0, sv0 = su0, sv1 = su0, sv2 = su0, sv3 = su0;
+  int k = 0;
+  for (; k + kP <= n; k += kP) {
+    const Packet pu = ei::ploadu<Packet>(u + k), pv = ei::ploadu<Packet>(v + k);
+    const Packet p0 = ei::ploadu<Packet>(a0 + k), p1 = ei::ploadu<Packet>(a1 + k);
+    const Packet p2 = ei::ploadu<Packet>(a2 + k), p3 = ei::ploadu<Packet>(a3 + k);
+    su0 = ei::pmadd(p0, pu, su0), sv0 = ei::pmadd(p0, pv, sv0);
+    su1 = ei::pmadd(p1, pu, su1), sv1 = ei::pmadd(p1, pv, sv1);
+    su2 = ei::pmadd(p2, pu, su2), sv2 = ei::pmadd(p2, pv, sv2);
+    su3 = ei::pmadd(p3, pu, su3), sv3 = ei::pmadd(p3, pv, sv3);
+  }
+  du[0] = ei::predux(su0), du[1] = ei::predux(su1), du[2] = ei::predux(su2), du[3] = ei::predux(su3);
+  dv[0] = ei::predux(sv0), dv[1] = ei::predux(sv1), dv[2] = ei::predux(sv2), dv[3] = ei::predux(sv3);
+  for (; k < n; ++k) {
+    du[0] += a0[k] * u[k], du[1] += a1[k] * u[k], du[2] += a2[k] * u[k], du[3] += a3[k] * u[k];
+    dv[0] += a0[k] * v[k], dv[1] += a1[k] * v[k], dv[2] += a2[k] * v[k], dv[3] += a3[k] * v[k];
+  }
+}
+
+}  // namespace
+
 KmpStatus KmpAdaptation::SetDesiredPhases(const double* phases, int count) noexcept {
   if (count < 0 || count > kKmpMaxDesiredPoints) return KmpStatus::kTooManyPoints;
   for (int j = 0; j < count; ++j) {
@@ -392,65 +497,119 @@ KmpStatus KmpAdaptation::SetDesiredPhases(const double* phases, int count) noexc
   const Kmp& m = *kmp_;
   const int dim = m.output_dim_;
   const int orders = m.orders_;
-  const int dl = dim * count;
   const int r = m.rank_;
-  const auto lpt = m.l_pivot_.triangularView<Eigen::Lower>().transpose();
+  const int r3 = 3 * r;
+  const int width = 3 * dim;  // right-hand sides of the L_P^-T solve: (column, axis)
+  bool changed = count != count_;
   // Psi_j, X_j = P^-1 Psi_j^T and G_j = (L_P^-T (x) I3)(Psi_j^T - X_j), only for the blocks whose phase changed.
-  // Psi_j^T is block sparse (axis c: rows r c .. r c + r - 1 only), so X_j is 3 products (3r x r)(r x orders).
   for (int j = 0; j < count; ++j) {
     if (v_valid_[j] && phases_[j] == phases[j]) continue;
+    changed = true;
     auto phi = phi_.middleCols(orders * j, orders);
     m.Features(phases[j], phi);
-    m.FeatureBlock(phi, z_s_);  // Psi_j^T
-    // (matrix-vector products and vector solves: the matrix forms would allocate Eigen's blocking workspace)
-    // one pass over each column of P^-1 for both derivative orders (the product is memory-bound)
-    for (int c = 0; c < 3; ++c) {
-      for (int o = 0; o < orders; ++o) z_mean_.col(dim * j + 3 * o + c).setZero();
-      for (int k = 0; k < r; ++k) {
-        const auto a = m.p_inv_.col(r * c + k);
-        for (int o = 0; o < orders; ++o) z_mean_.col(dim * j + 3 * o + c).noalias() += phi(k, o) * a;
+    const double* phi0 = phi.col(0).data();
+    const double* phi1 = phi.col(orders - 1).data();
+    // X_j(i, (o, c)) = sum_k P^-1(i, r c + k) phi_o(k) (Psi_j^T is block sparse: axis c on rows r c .. r c + r - 1);
+    // P^-1 symmetric: read columns i .. i+3 (contiguous) once for both orders and four rows of X_j (18 r^2
+    // multiply-adds, the cost of a new phase; the read of P^-1 is the bound)
+    int i = 0;
+    for (; i + 4 <= r3; i += 4) {
+      const double* col = m.p_inv_.data() + static_cast<std::ptrdiff_t>(i) * r3;
+      for (int c = 0; c < 3; ++c) {
+        double d0[4], d1[4];
+        QuadDualDot(col + r * c, r3, phi0, phi1, r, d0, d1);
+        for (int q = 0; q < 4; ++q) {
+          z_mean_(i + q, dim * j + c) = d0[q];
+          if (orders == 2) z_mean_(i + q, dim * j + 3 + c) = d1[q];
+        }
       }
     }
-    auto g = g_mean_.middleCols(dim * j, dim);
-    g = z_s_ - z_mean_.middleCols(dim * j, dim);
-    for (int col = 0; col < dim; ++col) {
+    for (; i < r3; ++i) {
+      const double* col = m.p_inv_.data() + static_cast<std::ptrdiff_t>(i) * r3;
       for (int c = 0; c < 3; ++c) {
-        auto block = g.col(col).segment(r * c, r);
-        lpt.solveInPlace(block);
+        double d0, d1;
+        DualDot(col + r * c, phi0, phi1, r, &d0, &d1);
+        z_mean_(i, dim * j + c) = d0;
+        if (orders == 2) z_mean_(i, dim * j + 3 + c) = d1;
       }
+    }
+    // B = Psi_j^T - X_j as r rows of (column, axis), then G_j = L_P^-T B for all 3 D right-hand sides at once
+    double* rows = rows_scratch_.data();
+    for (int k = 0; k < r; ++k) {
+      for (int col = 0; col < dim; ++col) {
+        for (int c = 0; c < 3; ++c) {
+          const double psi = (col % 3 == c) ? phi(k, col / 3) : 0.0;
+          rows[width * k + 3 * col + c] = psi - z_mean_(r * c + k, dim * j + col);
+        }
+      }
+    }
+    if (dim == 6) {
+      BackSubstitutePivots<18>(rows);
+    } else {
+      BackSubstitutePivots<9>(rows);
+    }
+    for (int col = 0; col < dim; ++col) {
+      double* g = g_mean_.col(dim * j + col).data();
+      for (int c = 0; c < 3; ++c) {
+        for (int k = 0; k < r; ++k) g[r * c + k] = rows[width * k + 3 * col + c];
+      }
+    }
+    // xi_0 at the desired phase: Psi_j w_0
+    for (int a = 0; a < dim; ++a) {
+      base_at_points_[dim * j + a] = phi.col(a / 3).dot(m.w0_.segment(r * (a % 3), r));
     }
     phases_[j] = phases[j];
     v_valid_[j] = true;
     v_cov_valid_[j] = false;
+    for (int i = 0; i < kKmpMaxDesiredPoints; ++i) s0_block_valid_[i][j] = s0_block_valid_[j][i] = false;
   }
   count_ = count;
-  // S0 = C_0(D-bar, D-bar) = Z^T Z + residual, and xi_0(D-bar) = Psi_j w_0
-  s0_mean_.setZero(dl, dl);
-  base_at_points_.setZero(dl);
+  // S0 = C_0(D-bar, D-bar) = Psi_i X_j + residual, for the blocks not yet computed at these phases
   for (int i = 0; i < count; ++i) {
     for (int j = 0; j <= i; ++j) {
+      if (s0_block_valid_[i][j]) continue;
       const Matrix6d res = Residual(phases_[i], phi_.middleCols(orders * i, orders), phases_[j],
                                     phi_.middleCols(orders * j, orders));
-      // Psi_i X_j: row (o, c) of Psi_i is phi_{i,o} on the block of axis c
-      for (int a = 0; a < dim; ++a) {
-        const auto phi_ia = phi_.col(orders * i + a / 3);
-        for (int b = 0; b < dim; ++b) {
-          const double v = phi_ia.dot(z_mean_.col(dim * j + b).segment(r * (a % 3), r)) + res(a, b);
-          s0_mean_(dim * i + a, dim * j + b) = v;
-          s0_mean_(dim * j + b, dim * i + a) = v;
+      // Psi_i X_j: row (o, c) of Psi_i is phi_{i,o} on the block of axis c (both orders in one pass over X_j)
+      const double* phi_i0 = phi_.col(orders * i).data();
+      const double* phi_i1 = phi_.col(orders * i + orders - 1).data();
+      Matrix6d v;
+      for (int c = 0; c < 3; ++c) {
+        for (int b = 0; b < dim;) {
+          const double* x = z_mean_.col(dim * j + b).data() + r * c;
+          double d0[4], d1[4];
+          const int nb = b + 4 <= dim ? 4 : 1;
+          if (nb == 4) {
+            QuadDualDot(x, r3, phi_i0, phi_i1, r, d0, d1);
+          } else {
+            DualDot(x, phi_i0, phi_i1, r, d0, d1);
+          }
+          for (int q = 0; q < nb; ++q) {
+            v(c, b + q) = d0[q];
+            if (orders == 2) v(3 + c, b + q) = d1[q];
+          }
+          b += nb;
         }
       }
-    }
-    for (int a = 0; a < dim; ++a) {
-      base_at_points_[dim * i + a] = phi_.col(orders * i + a / 3).dot(m.w0_.segment(r * (a % 3), r));
+      for (int a = 0; a < dim; ++a) {
+        for (int b = 0; b < dim; ++b) {
+          s0_mean_(dim * i + a, dim * j + b) = v(a, b) + res(a, b);
+          s0_mean_(dim * j + b, dim * i + a) = v(a, b) + res(a, b);
+        }
+      }
+      s0_block_valid_[i][j] = s0_block_valid_[j][i] = true;
     }
   }
+  // the desired points' query slots
+  for (int j = 0; j < kKmpMaxDesiredPoints; ++j) center_phase_[m.num_centers_ + j] = j < count ? phases_[j] : 0.0;
   // un-adapted until the values arrive
+  if (changed) chol_mean_valid_ = false;
   values_set_ = false;
   covariance_ready_ = false;
-  x_ = m.x0_;
   c_ = m.c0_;
-  y_.setZero(dl);
+  Scatter(c_, &x_);
+  y_.setZero();
+  center_weight_ = m.center_weight0_;
   return KmpStatus::kOk;
 }
 
@@ -458,45 +617,67 @@ KmpStatus KmpAdaptation::SetDesiredValues(const Vector6d* means, const Matrix6d*
   const Kmp& m = *kmp_;
   const int dim = m.output_dim_;
   const int dl = dim * count_;
-  // check the inputs before touching the state
+  // check the inputs before touching the state; a covariance equal to the accepted one is valid already
+  bool covariance_changed[kKmpMaxDesiredPoints] = {};
+  bool any_changed = false;
   for (int j = 0; j < count_; ++j) {
-    const auto mu = means[j].head(dim);
-    const auto cov = covariances[j].topLeftCorner(dim, dim);
-    if (!mu.allFinite() || !cov.allFinite()) return KmpStatus::kNonFiniteInput;
-    const double scale = std::max(1.0, cov.cwiseAbs().maxCoeff());
-    if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > kSymmetryTolerance * scale) {
+    if (!means[j].head(dim).allFinite()) return KmpStatus::kNonFiniteInput;
+    const bool same = dim == 6 ? covariances[j] == covariances_[j]
+                               : covariances[j].topLeftCorner<3, 3>() == covariances_[j].topLeftCorner<3, 3>();
+    if (same) continue;
+    const KmpStatus st = dim == 6 ? CheckCovariance<6>(covariances[j]) : CheckCovariance<3>(covariances[j]);
+    if (st != KmpStatus::kOk) return st;
+    covariance_changed[j] = true;
+    any_changed = true;
+  }
+  // S = S0 + lambda Sigma-bar, factorized (Eigen's unblocked LLT in fixed-capacity storage: no allocation;
+  // re-used while phases and covariances repeat)
+  const bool refactor = any_changed || !chol_mean_valid_;
+  Eigen::LLT<SmallMatrix> llt;
+  if (refactor) {
+    SmallMatrix sm = s0_mean_.topLeftCorner(dl, dl);
+    for (int j = 0; j < count_; ++j) {
+      sm.block(dim * j, dim * j, dim, dim) += m.hyper_.lambda_mean * covariances[j].topLeftCorner(dim, dim);
+    }
+    llt.compute(sm);
+    if (llt.info() != Eigen::Success || (dl > 0 && !std::isfinite(llt.matrixLLT()(dl - 1, dl - 1)))) {
       return KmpStatus::kNotPositiveDefinite;
     }
-    const bool spd = dim == 6 ? Eigen::LLT<Matrix6d>(covariances[j]).info() == Eigen::Success
-                              : Eigen::LLT<Eigen::Matrix3d>(covariances[j].topLeftCorner<3, 3>()).info() == Eigen::Success;
-    if (!spd) return KmpStatus::kNotPositiveDefinite;
   }
-  // S = S0 + lambda Sigma-bar, factorized (Eigen's unblocked LLT in fixed-capacity storage: no allocation)
-  SmallMatrix sm = s0_mean_;
+  const SmallMatrix& chol = refactor ? llt.matrixLLT() : chol_mean_;  // lower triangle
+  // y = S^-1 (mu-bar - xi_0(D-bar)): forward and back substitution with the factor
+  double y[6 * kKmpMaxDesiredPoints];
   for (int j = 0; j < count_; ++j) {
-    sm.block(dim * j, dim * j, dim, dim) += m.hyper_.lambda_mean * covariances[j].topLeftCorner(dim, dim);
+    for (int a = 0; a < dim; ++a) y[dim * j + a] = means[j][a] - base_at_points_[dim * j + a];
   }
-  const Eigen::LLT<SmallMatrix> llt(sm);
-  if (llt.info() != Eigen::Success || (dl > 0 && !std::isfinite(llt.matrixLLT()(dl - 1, dl - 1)))) {
-    return KmpStatus::kNotPositiveDefinite;
+  for (int i = 0; i < dl; ++i) {
+    double v = y[i];
+    for (int k = 0; k < i; ++k) v -= chol(i, k) * y[k];
+    y[i] = v / chol(i, i);
   }
-  // y = S^-1 (mu-bar - xi_0(D-bar)), c = c_0 - G y
-  SmallVector y(dl);
-  for (int j = 0; j < count_; ++j) {
-    y.segment(dim * j, dim) = means[j].head(dim) - base_at_points_.segment(dim * j, dim);
+  for (int i = dl - 1; i >= 0; --i) {
+    double v = y[i];
+    for (int k = i + 1; k < dl; ++k) v -= chol(k, i) * y[k];
+    y[i] = v / chol(i, i);
   }
-  llt.solveInPlace(y);
+  // commit: c = c_0 - G y
+  for (int i = 0; i < dl; ++i) y_[i] = y[i];
   c_ = m.c0_;
-  c_.noalias() -= g_mean_.leftCols(dl) * y;
-  Scatter(c_, &x_scratch_);
-  // commit
-  x_.swap(x_scratch_);
-  y_ = y;
-  for (int j = 0; j < count_; ++j) covariances_[j] = covariances[j];
+  c_.noalias() -= g_mean_.leftCols(dl) * y_.head(dl);
+  if (refactor) {
+    chol_mean_ = llt.matrixLLT();
+    chol_mean_valid_ = true;
+  }
+  for (int j = 0; j < count_; ++j) {
+    if (covariance_changed[j]) covariances_[j] = covariances[j];
+  }
+  // the covariance prediction does not depend on the means
+  if (!values_set_ || any_changed) covariance_ready_ = false;
   values_set_ = true;
-  covariance_ready_ = false;
+  FillCenterWeights();
   return KmpStatus::kOk;
 }
+
 KmpStatus KmpAdaptation::Adapt(const KmpDesiredPoint* points, int count) noexcept {
   if (count < 0 || count > kKmpMaxDesiredPoints) return KmpStatus::kTooManyPoints;
   double phases[kKmpMaxDesiredPoints];
@@ -516,8 +697,11 @@ void KmpAdaptation::Clear() noexcept {
   count_ = 0;
   values_set_ = false;
   covariance_ready_ = false;
-  x_ = kmp_->x0_;
+  chol_mean_valid_ = false;
   c_ = kmp_->c0_;
+  Scatter(c_, &x_);
+  y_.setZero();
+  center_weight_ = kmp_->center_weight0_;
 }
 
 KmpStatus KmpAdaptation::QueryMean(double s, Vector6d* mean) const noexcept {
@@ -527,44 +711,112 @@ KmpStatus KmpAdaptation::QueryMean(double s, Vector6d* mean) const noexcept {
     s = std::clamp(s, 0.0, 1.0);
     status = KmpStatus::kPhaseClamped;
   }
+  // eq. (18) in the pivot-dual form: xi(s) = sum_m k(s, z_m) [a_0m; a_1m] over the centers z_m (pivot points and
+  // desired points), with the analytic derivative blocks [[k, dk/dz], [dk/ds, d2k/dsdz]]: M + L kernel values,
+  // independent of N
   const Kmp& m = *kmp_;
-  const double two_l = 2.0 * m.l_;
-  const double* x = x_.data();
-  double p0 = 0.0, p1 = 0.0, p2 = 0.0, v0 = 0.0, v1 = 0.0, v2 = 0.0;
-  // eq. (18): xi(s) = sum_n k(s, s_n) x_n (+ desired points), with the analytic derivative blocks
-  if (m.orders_ == 2) {
-    m.VisitSupport(s, [&](int n, double d, double k) {
-      const double* a = x + 6 * n;
-      const double t = two_l * d * k;        // dk/db
-      const double u = two_l * (k - d * t);  // d2k/dadb
-      p0 += k * a[0] + t * a[3];
-      p1 += k * a[1] + t * a[4];
-      p2 += k * a[2] + t * a[5];
-      v0 += u * a[3] - t * a[0];
-      v1 += u * a[4] - t * a[1];
-      v2 += u * a[5] - t * a[2];
-    });
-  } else {
-    m.VisitSupport(s, [&](int n, double d, double k) {
-      const double* a = x + 3 * n;
-      const double t = two_l * d * k;
-      p0 += k * a[0];
-      p1 += k * a[1];
-      p2 += k * a[2];
-      v0 -= t * a[0];
-      v1 -= t * a[1];
-      v2 -= t * a[2];
-    });
-  }
-  (*mean) << p0, p1, p2, v0, v1, v2;
-  if (values_set_) {
-    const int dim = m.output_dim_;
-    for (int j = 0; j < count_; ++j) {
-      const Matrix6d kb = KernelBlock(s, phases_[j], m.l_, 2);
-      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>> yj(y_.data() + dim * j, dim);
-      *mean += kb.leftCols(dim) * yj;
+  const int cap = m.center_capacity_;
+  const int nc = m.num_centers_;
+  const double l = m.l_;
+  const double two_l = 2.0 * l;
+  const double* z = center_phase_.data();
+  const double* w = center_weight_.data();
+  double acc[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  // sum over the centers [lo, lo + len) with their kernel values kb: vectorized over the centers
+  const auto accumulate = [&](int lo, int len, const double* kb) {
+    using Block = Eigen::Array<double, Eigen::Dynamic, 1, 0, Kmp::kReanchorCenters, 1>;
+    using ConstMap = Eigen::Map<const Eigen::ArrayXd>;
+    const ConstMap k(kb, len);
+    const Block d = s - ConstMap(z + lo, len);
+    const Block t = two_l * d * k;        // dk/dz
+    const Block u = two_l * (k - d * t);  // d2k/dsdz
+    const ConstMap a0(w + lo, len), a1(w + cap + lo, len), a2(w + 2 * cap + lo, len);
+    const ConstMap b0(w + 3 * cap + lo, len), b1(w + 4 * cap + lo, len), b2(w + 5 * cap + lo, len);
+    acc[0] += (k * a0 + t * b0).sum();
+    acc[1] += (k * a1 + t * b1).sum();
+    acc[2] += (k * a2 + t * b2).sum();
+    acc[3] += (u * b0 - t * a0).sum();
+    acc[4] += (u * b1 - t * a1).sum();
+    acc[5] += (u * b2 - t * a2).sum();
+  };
+  if (m.recurrence_) {
+    // nearest grid point n0, then outward over the centers (|d| grows, k decreases monotonically):
+    // k(s, s_{n0 +- m}) = k0 E^(+-m) g_m, E^gap from a table of products, re-anchored by a direct exp per block
+    int n0 = static_cast<int>(std::lround((s - m.s0_) / m.h_));
+    n0 = std::clamp(n0, 0, m.num_points_ - 1);
+    const double d0 = s - m.phases_[n0];
+    const double k0 = std::exp(-l * d0 * d0);
+    const double c = two_l * d0 * m.h_;
+    const int gmax = m.max_gap_;
+    double e_up[Kmp::kMaxRecurrenceGap + 1], e_down[Kmp::kMaxRecurrenceGap + 1];
+    e_up[0] = e_down[0] = 1.0;
+    if (gmax > 0) {
+      e_up[1] = std::exp(c);
+      e_down[1] = 1.0 / e_up[1];
+    }
+    for (int g = 2; g <= gmax; ++g) e_up[g] = e_up[g - 1] * e_up[1], e_down[g] = e_down[g - 1] * e_down[1];
+    const int* grid = m.center_point_.data();
+    const double* gt = m.gauss_table_.data();
+    double kb[Kmp::kReanchorCenters];
+    const int first_up = m.first_center_[n0];
+    // upward: blocks [mc, mc + len)
+    for (int mc = first_up; mc < nc;) {
+      const int len = std::min(Kmp::kReanchorCenters, nc - mc);
+      const int gap0 = grid[mc] - n0;
+      double em = (mc == first_up && gap0 <= gmax) ? e_up[gap0] : std::exp(c * gap0);
+      int live = 0;
+      for (; live < len; ++live) {
+        const int q = mc + live;
+        if (live > 0) em *= e_up[grid[q] - grid[q - 1]];
+        const double k = k0 * em * gt[grid[q] - n0];
+        if (!(k >= Kmp::kTruncation)) break;  // (also stops on an overflowed E^m: k is below it then)
+        kb[live] = k;
+      }
+      accumulate(mc, live, kb);
+      if (live < len) break;
+      mc += len;
+    }
+    // downward: blocks (mc - len, mc], kernel values stored by ascending center
+    for (int mc = first_up - 1; mc >= 0;) {
+      const int len = std::min(Kmp::kReanchorCenters, mc + 1);
+      const int gap0 = n0 - grid[mc];
+      double em = (mc == first_up - 1 && gap0 <= gmax) ? e_down[gap0] : std::exp(-c * gap0);
+      int live = 0;
+      for (; live < len; ++live) {
+        const int q = mc - live;
+        if (live > 0) em *= e_down[grid[q + 1] - grid[q]];
+        const double k = k0 * em * gt[n0 - grid[q]];
+        if (!(k >= Kmp::kTruncation)) break;
+        kb[len - 1 - live] = k;
+      }
+      accumulate(mc - live + 1, live, kb + len - live);
+      if (live < len) break;
+      mc -= len;
     }
   }
+  // the desired points (and, for non-uniform phases, all centers): chunks of vectorized exps
+  using Chunk = Eigen::Array<double, Kmp::kQueryChunk, 1>;
+  Chunk p0 = Chunk::Zero(), p1 = Chunk::Zero(), p2 = Chunk::Zero();
+  Chunk v0 = Chunk::Zero(), v1 = Chunk::Zero(), v2 = Chunk::Zero();
+  const int begin = m.recurrence_ ? nc : 0;
+  const int end = values_set_ ? nc + count_ : nc;
+  for (int b = begin; b < end; b += Kmp::kQueryChunk) {
+    const Chunk d = s - Eigen::Map<const Chunk>(z + b);
+    Chunk k = (-l * d.square()).exp();
+    k = (k >= Kmp::kTruncation).select(k, 0.0);  // drop the underflow range (no denormals)
+    const Chunk t = two_l * d * k;
+    const Chunk u = two_l * (k - d * t);
+    const Eigen::Map<const Chunk> a0(w + b), a1(w + cap + b), a2(w + 2 * cap + b);
+    const Eigen::Map<const Chunk> b0(w + 3 * cap + b), b1(w + 4 * cap + b), b2(w + 5 * cap + b);
+    p0 += k * a0 + t * b0;
+    p1 += k * a1 + t * b1;
+    p2 += k * a2 + t * b2;
+    v0 += u * b0 - t * a0;
+    v1 += u * b1 - t * a1;
+    v2 += u * b2 - t * a2;
+  }
+  (*mean) << acc[0] + p0.sum(), acc[1] + p1.sum(), acc[2] + p2.sum(), acc[3] + v0.sum(), acc[4] + v1.sum(),
+      acc[5] + v2.sum();
   return status;
 }
 

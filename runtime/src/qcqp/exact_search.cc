@@ -10,17 +10,26 @@ namespace {
 
 // One point of the 1-D search: u, V(u), dV/du from the right and from the left (they differ only
 // at a kink) and d2V/du2 inside the active set (NaN for grid points, which do not compute it).
+// No default member values: the search's chunk of grid points is not initialized before use.
 struct Eval {
-  double u = NAN, value = INFINITY, dvalue = 0.0, dvalue_left = 0.0, d2value = NAN;
+  double u, value, dvalue, dvalue_left, d2value;
+  unsigned bounds;  // bit 2 i: s of axis i at its lower bound, bit 2 i + 1: at its upper bound
 };
 
-// The grid of the search in increasing u: u_min, the geometric sub-points of a degenerate first cell,
-// the uniform grid of at most options.exact_grid_step up to u_max, and the kinks of V' merged in (so
-// that V is smooth inside every cell). e^u by running products where possible.
+// The bounds bits of Eval from lanes i (x), i + 1 (y) of z.
+template <class V>
+unsigned BoundBits(const LaneValue<V>& z, int i) noexcept {
+  return (z.s[i] <= z.s_lo[i] ? 1u : 0u) | (z.s[i] >= z.s_hi[i] ? 2u : 0u) | (z.s[i + 1] <= z.s_lo[i + 1] ? 4u : 0u) |
+         (z.s[i + 1] >= z.s_hi[i + 1] ? 8u : 0u);
+}
+
+// The grid of the search in increasing u: u_min, the geometric sub-points of a degenerate first cell
+// and the uniform grid of at most options.exact_grid_step up to u_max (the kinks of V' are added by
+// ExactSearch where they matter). e^u by running products where possible.
 class GridPoints {
  public:
-  GridPoints(const QcqpProblem& P, const QcqpOptions& o) noexcept : P_(P), u_lo_(P.u_min()), u_hi_(P.u_max()) {
-    E_lo_ = std::exp(u_lo_);
+  GridPoints(const QcqpProblem& P, const QcqpOptions& o) noexcept : u_lo_(P.u_min()), u_hi_(P.u_max()) {
+    E_lo_ = u_lo_ == 0.0 ? 1.0 : std::exp(u_lo_);  // u_min = 0 once t_e >= T_min
     const double span = u_hi_ - u_lo_;
     if (!(span > 1e-14)) return;  // a single point
     n_ = static_cast<int>(std::ceil(span / o.exact_grid_step)) + 1;
@@ -49,30 +58,19 @@ class GridPoints {
   // the first point, u_min
   double u_lo() const noexcept { return u_lo_; }
   double E_lo() const noexcept { return E_lo_; }
-  // points left after the last Next() (an upper bound: kinks that coincide are skipped)
-  int Remaining() const noexcept { return (n_ - j_) + (have_pending_ ? 1 : 0) + (P_.num_kinks() - kink_); }
+  // points left after the last Next()
+  int Remaining() const noexcept { return n_ - j_; }
 
   // the next point after the last one; false when done
   bool Next(double* u, double* E) noexcept {
-    for (;;) {
-      if (!have_pending_) {
-        if (j_ >= n_) return false;
-        MakeGridPoint();
-        have_pending_ = true;
-      }
-      if (kink_ < P_.num_kinks() && P_.kink(kink_) < pending_u_) {
-        const double uk = P_.kink(kink_++);
-        if (uk <= last_u_) continue;
-        *u = last_u_ = uk;
-        *E = std::exp(uk);
-        return true;
-      }
-      have_pending_ = false;
+    while (j_ < n_) {
+      MakeGridPoint();
       if (pending_u_ <= last_u_) continue;
       *u = last_u_ = pending_u_;
       *E = pending_E_;
       return true;
     }
+    return false;
   }
 
  private:
@@ -94,12 +92,10 @@ class GridPoints {
     }
   }
 
-  const QcqpProblem& P_;
   double u_lo_, u_hi_, E_lo_;
-  int n_ = 1, n_sub_ = 0, j_ = 1, kink_ = 0;
+  int n_ = 1, n_sub_ = 0, j_ = 1;
   double h_ = 0.0, r_sub_ = 1.0, ratio_ = 1.0, frac_ = 1.0, E_ = 1.0;
   double pending_u_ = 0.0, pending_E_ = 1.0, last_u_ = -INFINITY;
-  bool have_pending_ = false;
 };
 
 // The root in (0, 1) of p'(t) for the cubic Hermite model p of V on [a, b] from the values and slopes
@@ -163,6 +159,7 @@ class Search {
     e->dvalue = dv + (z.dvalue[0] + z.dvalue[1]);
     e->dvalue_left = dv + (z.dvalue_left[0] + z.dvalue_left[1]);
     e->d2value = P_.TimeCostCurvature(ch, sh) + (z.d2value[0] + z.d2value[1]);
+    e->bounds = BoundBits(z, 0);
     ++r_->evaluations;
     Keep(*e, z.s[0], z.s[1], z.p[0], z.p[1]);
   }
@@ -198,7 +195,7 @@ class Search {
   // the tolerance; returns the last point evaluated (u = NaN if none).
   Eval Refine(Eval lo, Eval hi, double x) noexcept {
     const double eps = std::numeric_limits<double>::epsilon();
-    Eval c;
+    Eval c{NAN, INFINITY, 0.0, 0.0, NAN, 0u};
     double f_lo = lo.dvalue, f_hi = hi.dvalue;
     double dx = hi.u - lo.u, dx_old = dx;
     double width_1 = hi.u - lo.u, width_2 = INFINITY;  // the bracket one and two steps ago
@@ -338,6 +335,7 @@ class Search {
     e->dvalue = dv + (z.dvalue[i] + z.dvalue[i + 1]);
     e->dvalue_left = dv + (z.dvalue_left[i] + z.dvalue_left[i + 1]);
     e->d2value = NAN;
+    e->bounds = BoundBits(z, i);
     Keep(*e, z.s[i], z.s[i + 1], z.p[i], z.p[i + 1]);
   }
 
@@ -367,28 +365,59 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
   Search search(P, o, result);
   GridPoints grid(P, o);
   if (!(std::isfinite(warm_u) && warm_u > P.u_min() && warm_u < P.u_max())) warm_u = -1.0;
-  // The grid in chunks: every point of a chunk is evaluated first, two per pass (independent passes,
-  // which the CPU overlaps), then its cells are checked in order. pts[0] is the last point of the
-  // previous chunk (u_min for the first).
-  constexpr int kChunk = 64;
-  Eval pts[kChunk + 1];
+  // The grid in chunks: every grid point of a chunk is evaluated first, two per pass (independent
+  // passes, which the CPU overlaps), then the kinks of V' that matter (below), then the cells in order.
+  // g[0] is the last point of the previous chunk (u_min for the first).
+  // A kink (a swing-velocity bound meets its step bound, QcqpProblem::kink) is where V' jumps up if
+  // s rides that bound there; it becomes a cell end if s is at that bound at either grid point of its
+  // cell. Otherwise V is smooth across it unless s touches the bound only in between, and even then V'
+  // only jumps up there (V' from - to + is still a bracket whose root the refinement closes on).
+  constexpr int kChunk = 64, kMaxKinks = 4;
+  Eval g[kChunk + 1], kinks[kMaxKinks], pts[kChunk + 1 + kMaxKinks];
   double us[kChunk + 1], Es[kChunk + 1];
-  int n = 0;  // points of this chunk after pts[0]
+  int kink_cell[kMaxKinks];
   us[0] = grid.u_lo(), Es[0] = grid.E_lo();
-  bool first = true;
-  for (;;) {
-    n = 0;
+  int next_kink = 0;
+  for (bool first = true;; first = false) {
+    int n = 0;  // grid points of this chunk after g[0]
     while (n < kChunk && grid.Next(&us[n + 1], &Es[n + 1])) ++n;
-    // the first chunk evaluates u_min too
-    const int begin = first ? 0 : 1;
-    int k = begin;
-    for (; k + 1 <= n; k += 2) search.EvalTwo(us[k], Es[k], us[k + 1], Es[k + 1], &pts[k], &pts[k + 1]);
-    if (k == n) search.EvalAt(us[k], Es[k], &pts[k]);
-    first = false;
-    search.SetGridLeft(grid.Remaining());
-    for (int j = 1; j <= n; ++j) search.Cell(pts[j - 1], pts[j], warm_u, 0);
-    if (n < kChunk) break;
-    pts[0] = pts[n], us[0] = us[n], Es[0] = Es[n];
+    const bool last_chunk = n < kChunk;
+    // the chunk's grid (the first chunk evaluates u_min too), two per pass; an odd last point waits for
+    // the kinks' pass, and the kinks of its cell are then taken without looking at its bounds
+    int k = first ? 0 : 1;
+    const bool odd = (n + 1 - k) % 2 == 1;
+    for (; k + 1 <= n; k += 2) search.EvalTwo(us[k], Es[k], us[k + 1], Es[k + 1], &g[k], &g[k + 1]);
+    // the kinks inside its cells where s is at the kink's bound at either end
+    int m = 0;
+    for (int j = 1; j <= n && next_kink < P.num_kinks(); ++j) {
+      for (; next_kink < P.num_kinks() && P.kink(next_kink) < us[j]; ++next_kink) {
+        const double uk = P.kink(next_kink);
+        const unsigned bit = 1u << P.kink_bound(next_kink);
+        if (uk > us[j - 1] && ((odd && j == n) || ((g[j - 1].bounds | g[j].bounds) & bit))) {
+          kink_cell[m] = j, kinks[m++].u = uk;
+        }
+      }
+    }
+    // the passes for the odd grid point and the kinks
+    Eval* out[kMaxKinks + 1];
+    double ju[kMaxKinks + 1], jE[kMaxKinks + 1];
+    int jobs = 0;
+    if (odd) out[jobs] = &g[n], ju[jobs] = us[n], jE[jobs++] = Es[n];
+    for (int q = 0; q < m; ++q) out[jobs] = &kinks[q], ju[jobs] = kinks[q].u, jE[jobs++] = std::exp(kinks[q].u);
+    for (k = 0; k + 1 < jobs; k += 2) search.EvalTwo(ju[k], jE[k], ju[k + 1], jE[k + 1], out[k], out[k + 1]);
+    if (k < jobs) search.EvalAt(ju[k], jE[k], out[k]);
+    // kinks of later chunks still to be evaluated count against the budget like grid points
+    search.SetGridLeft(grid.Remaining() + (P.num_kinks() - next_kink));
+    // the cells, kinks merged in
+    int np = 0;
+    pts[np++] = g[0];
+    for (int j = 1, q = 0; j <= n; ++j) {
+      for (; q < m && kink_cell[q] == j; ++q) pts[np++] = kinks[q];
+      pts[np++] = g[j];
+    }
+    for (int j = 1; j < np; ++j) search.Cell(pts[j - 1], pts[j], warm_u, 0);
+    if (last_chunk) break;
+    g[0] = g[n], us[0] = us[n], Es[0] = Es[n];
   }
   search.SetGridLeft(0);
   result->budget_exhausted = search.cut();

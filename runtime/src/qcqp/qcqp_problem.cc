@@ -130,18 +130,20 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   // kinks of the s interval: f + v_min dT reaches s_min, f + v_max dT reaches s_max
   num_kinks_ = 0;
   if (!velocity_relaxed_) {
-    for (const Axis& a : axis_) {
+    for (int i = 0; i < 2; ++i) {
+      const Axis& a = axis_[i];
       const double k[2] = {a.f > a.s_min ? (a.s_min - a.f) / a.v_min_u : -1.0,
                            a.f < a.s_max ? (a.s_max - a.f) / a.v_max_u : -1.0};
-      for (double uk : k) {
-        if (uk > u_min_ && uk < u_max_) kinks_[num_kinks_++] = uk;
+      for (int b = 0; b < 2; ++b) {
+        if (k[b] > u_min_ && k[b] < u_max_) kinks_[num_kinks_] = k[b], kink_bound_[num_kinks_++] = 2 * i + b;
       }
     }
     for (int i = 1; i < num_kinks_; ++i) {  // insertion sort of at most four
       const double k = kinks_[i];
+      const int kb = kink_bound_[i];
       int j = i;
-      for (; j > 0 && kinks_[j - 1] > k; --j) kinks_[j] = kinks_[j - 1];
-      kinks_[j] = k;
+      for (; j > 0 && kinks_[j - 1] > k; --j) kinks_[j] = kinks_[j - 1], kink_bound_[j] = kink_bound_[j - 1];
+      kinks_[j] = k, kink_bound_[j] = kb;
     }
   }
   return true;

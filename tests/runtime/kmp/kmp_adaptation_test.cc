@@ -173,6 +173,56 @@ TEST(KmpAdaptation, SetDesiredValuesAtFixedPhasesEqualsFullAdaptation) {
   }
 }
 
+// Issue 5: the workspace re-uses S0 blocks of unchanged phases and the Schur factor while the covariances repeat.
+// Every sequence of calls must give what a fresh workspace gives for the same desired points: fewer points,
+// a moved slot, the count back up (the blocks of slots 1 and 2 computed before the count went down), a new
+// covariance at fixed phases (refactorization), new means only (the re-used factor), Clear.
+TEST(KmpAdaptation, ReusedWorkspaceEqualsFreshAfterCountCovarianceAndPhaseChanges) {
+  const Kmp kmp(MakeSyntheticModel());
+  KmpAdaptation w(kmp);
+  double worst = 0.0;
+  const auto expect_as_fresh = [&](const std::vector<KmpDesiredPoint>& pts, const char* step) {
+    KmpAdaptation fresh(kmp);
+    ASSERT_EQ(fresh.Adapt(pts.data(), static_cast<int>(pts.size())), KmpStatus::kOk) << step;
+    for (int i = 0; i <= 40; ++i) {
+      Vector6d a, b;
+      ASSERT_EQ(w.QueryMean(i / 40.0, &a), KmpStatus::kOk) << step;
+      ASSERT_EQ(fresh.QueryMean(i / 40.0, &b), KmpStatus::kOk) << step;
+      const double e = (a - b).cwiseAbs().maxCoeff();
+      worst = std::max(worst, e);
+      // the same arithmetic on the same inputs: measured 0 (bitwise); the bound of the test above
+      EXPECT_LT(e, 1e-12) << step << " at s = " << i / 40.0;
+    }
+  };
+  auto pts = ThreePoints();
+  ASSERT_EQ(w.Adapt(pts.data(), 3), KmpStatus::kOk);
+  expect_as_fresh(pts, "three points");
+  std::vector<KmpDesiredPoint> two = {pts[0], pts[1]};
+  two[0].phase = 0.21;
+  ASSERT_EQ(w.Adapt(two.data(), 2), KmpStatus::kOk);
+  expect_as_fresh(two, "two points, slot 0 moved");
+  pts[0].phase = 0.21;
+  ASSERT_EQ(w.Adapt(pts.data(), 3), KmpStatus::kOk);
+  expect_as_fresh(pts, "three points again");
+  Vector6d means[3];
+  Matrix6d covs[3];
+  for (int j = 0; j < 3; ++j) means[j] = pts[j].mean, covs[j] = pts[j].covariance;
+  covs[1](2, 2) = 4e-8;
+  covs[1](0, 2) = covs[1](2, 0) = 1e-9;
+  pts[1].covariance = covs[1];
+  ASSERT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
+  expect_as_fresh(pts, "new covariance");
+  means[2](0) = 0.18;
+  pts[2].mean = means[2];
+  ASSERT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);
+  expect_as_fresh(pts, "new means, same covariances");
+  w.Clear();
+  std::vector<KmpDesiredPoint> one = {pts[2]};
+  ASSERT_EQ(w.Adapt(one.data(), 1), KmpStatus::kOk);
+  expect_as_fresh(one, "after Clear");
+  std::printf("re-used workspace vs fresh: max difference %.3g\n", worst);
+}
+
 TEST(KmpAdaptation, RejectsBadInputAndKeepsPreviousState) {
   const Kmp kmp(MakeSyntheticModel());
   KmpAdaptation w(kmp);

@@ -65,6 +65,42 @@ TEST(KmpAllocation, PerTickCallsDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sink + cov.sum()));
 }
 
+// The re-use paths (cached Schur factor, new covariance, fewer points, Clear) and the exp-per-center query of
+// non-uniform phases allocate nothing either.
+TEST(KmpAllocation, ReusePathsAndNonUniformQueryDoNotAllocate) {
+  testing::SyntheticOptions o;
+  o.uniform = false;
+  const Kmp kmp(testing::MakeSyntheticModel(o));
+  ASSERT_FALSE(kmp.uniform_grid());
+  KmpAdaptation w(kmp);
+  const Eigen::Vector3d hard = Eigen::Vector3d::Constant(1e-8);
+  const KmpDesiredPoint points[3] = {
+      MakeKmpDesiredPoint(0.0, {-0.1, 0, 0}, {0, 0, 0.3}, hard, hard),
+      MakeKmpDesiredPoint(0.43, {0, 0.02, 0.08}, {0.3, 0, 0}, hard, hard),
+      MakeKmpDesiredPoint(1.0, {0.12, 0, 0}, {0, 0, 0}, hard, hard)};
+  Vector6d means[3];
+  Matrix6d covs[3];
+  for (int j = 0; j < 3; ++j) means[j] = points[j].mean, covs[j] = points[j].covariance;
+  Eigen::Vector3d p, v;
+  double sink = 0.0;
+  const long n = testing::AllocationsDuring([&] {
+    EXPECT_EQ(w.Adapt(points, 3), KmpStatus::kOk);
+    means[1](2) = 0.09;
+    EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);  // re-used factor
+    covs[1](2, 2) = 2e-8;
+    EXPECT_EQ(w.SetDesiredValues(means, covs), KmpStatus::kOk);  // new covariance: refactorization
+    EXPECT_EQ(w.Adapt(points, 2), KmpStatus::kOk);
+    w.Clear();
+    EXPECT_EQ(w.Adapt(points, 3), KmpStatus::kOk);
+    for (int i = 0; i <= 100; ++i) {
+      EXPECT_EQ(w.Query(i / 100.0, &p, &v), KmpStatus::kOk);
+      sink += p.sum() + v.sum();
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
 TEST(KmpAllocation, SwingTrajectoryDoesNotAllocate) {
   const Kmp kmp(testing::MakeSyntheticModel());
   SwingTrajectory swing(kmp);

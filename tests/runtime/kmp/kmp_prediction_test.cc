@@ -137,7 +137,8 @@ void ExpectFastQueryMatchesDirect(const SyntheticOptions& o, const char* label, 
   std::printf("%s: fast vs direct: max error %.3g relative to the output, %.3g relative to sum |k alpha| "
               "(cancellation sum|k alpha| / |xi| up to %.3g)\n",
               label, worst_output, worst_floor, worst_cancellation);
-  // the error introduced by recurrence and truncation: measured 3e-15 .. 7e-15 of the rounding floor
+  // the error introduced by recurrence and truncation: measured 3e-15 .. 8e-15 of the rounding floor (issue 5:
+  // pivot-center recurrence / vectorized exps, 3.0e-15, 8.1e-15, 3.1e-15)
   EXPECT_LT(worst_floor, 1e-13);
   EXPECT_LT(worst_output, output_tolerance);
 }
@@ -156,6 +157,53 @@ TEST(Kmp, FastQueryMatchesDirectSumOnNonUniformPhases) {
   o.uniform = false;
   // measured 9.9e-13; ten times that
   ExpectFastQueryMatchesDirect(o, "non-uniform N=100 l=500", 1e-11);
+}
+
+// The adapted query (the desired points' kernel blocks added to the pivot sum; centers by the uniform-grid
+// recurrence or by vectorized exps) against the plain sum of N + L std::exp blocks, relative to the rounding floor
+// sum |k| |weights| over the reference and the desired points (hard desired points make large cancelling weights).
+void ExpectAdaptedFastQueryMatchesDirect(const SyntheticOptions& o, const char* label) {
+  const Kmp kmp(MakeSyntheticModel(o));
+  KmpAdaptation w(kmp);
+  const Eigen::Vector3d hard = Eigen::Vector3d::Constant(1e-10);
+  const KmpDesiredPoint pts[3] = {MakeKmpDesiredPoint(1.0, {0.12, 0.0, 0.0}, {0, 0, 0}, hard, hard),
+                                  MakeKmpDesiredPoint(0.1234567, {-0.09, 0.0, 0.01}, {0.1, 0, 0.2}, hard, hard),
+                                  MakeKmpDesiredPoint(0.5, {0.0, 0.02, 0.07}, {0.3, 0, 0}, hard, hard)};
+  ASSERT_EQ(w.Adapt(pts, 3), KmpStatus::kOk);
+  ASSERT_EQ(w.desired_weights().size(), 18);
+  double worst_floor = 0.0, worst_output = 0.0;
+  for (int i = 0; i <= 2000; ++i) {
+    const double s = i / 2000.0;
+    Vector6d fast;
+    ASSERT_EQ(w.QueryMean(s, &fast), KmpStatus::kOk);
+    const Vector6d direct = w.QueryMeanDirect(s);
+    Vector6d floor = Vector6d::Zero();
+    const auto add = [&](double z, const Vector6d& weight) {
+      const GaussianKernelDerivatives g = GaussianKernel(s, z, o.length_scale);
+      const Vector6d a = weight.cwiseAbs();
+      floor.head<3>() += std::abs(g.k) * a.head<3>() + std::abs(g.k_b) * a.tail<3>();
+      floor.tail<3>() += std::abs(g.k_a) * a.head<3>() + std::abs(g.k_ab) * a.tail<3>();
+    };
+    for (int n = 0; n < kmp.num_points(); ++n) add(kmp.phases()[n], w.weights().segment<6>(6 * n));
+    for (int j = 0; j < 3; ++j) add(pts[j].phase, w.desired_weights().segment<6>(6 * j));
+    const Vector6d err = (fast - direct).cwiseAbs();
+    worst_floor = std::max(worst_floor, (err.array() / floor.array()).maxCoeff());
+    worst_output = std::max({worst_output, err.head<3>().norm() / std::max(1e-3, direct.head<3>().norm()),
+                             err.tail<3>().norm() / std::max(1e-2, direct.tail<3>().norm())});
+  }
+  std::printf("%s (%d query centers): adapted fast vs direct: max error %.3g relative to sum |k weights|, %.3g "
+              "relative to the output\n", label, kmp.num_query_centers(), worst_floor, worst_output);
+  // the bound of the un-adapted test above (recurrence / exps vs std::exp: a few eps of the floor)
+  EXPECT_LT(worst_floor, 1e-13);
+}
+
+TEST(Kmp, AdaptedFastQueryMatchesDirectSum) {
+  SyntheticOptions o;
+  o.points = 200;
+  o.length_scale = 100.0;
+  ExpectAdaptedFastQueryMatchesDirect(o, "uniform N=200 l=100");
+  o.uniform = false;
+  ExpectAdaptedFastQueryMatchesDirect(o, "non-uniform N=200 l=100");
 }
 
 TEST(Kmp, CovarianceMatchesNaiveFormula) {

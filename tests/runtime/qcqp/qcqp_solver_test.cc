@@ -254,7 +254,7 @@ TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) 
   base.warm_start = false;
   const int min_budget = base.exact_max_grid_points + 16;
   int exact_hits = 0, cuts = 0;
-  for (const QcqpState& st : testing::RandomStates(20000, 111, 2.0)) {
+  for (const QcqpState& st : testing::RandomStates(40000, 111, 2.0)) {
     QcqpSolution x;
     QcqpSummary s;
     QcqpSolver free_solver(base);
@@ -281,7 +281,9 @@ TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) 
     ++cuts;
   }
   std::printf("budget = evaluations used: %d states, budget one less: %d\n", exact_hits, cuts);
-  EXPECT_GT(exact_hits, 30);  // the generator reaches budgets >= 25 often enough to test both ways
+  // the generator reaches budgets >= 25 often enough to test both ways (40,000 states: the Newton refinement
+  // needs fewer evaluations than Brent did, so 20,000 gave only 24 such states)
+  EXPECT_GT(exact_hits, 30);
   EXPECT_GT(cuts, 30);
 }
 

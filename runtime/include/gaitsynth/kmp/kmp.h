@@ -58,7 +58,10 @@ KmpDesiredPoint MakeKmpDesiredPoint(double phase, const Eigen::Vector3d& positio
 // phi(s) = L_P^-1 kappa(s) (kappa = kernel against the pivots), K ~ Psi Psi^T, Psi = phi^T (x) I3, and eq. (18)
 // becomes ridge regression in R^{3r}: P = I + sum_n Psi_n^T (lambda Sigma_n)^-1 Psi_n, w_0 = P^-1 b_0. The query keeps
 // the dual form over the pivots, xi(s) = sum_p k(s, z_p) c_p with c = (L_P^-T (x) I3) w (exact in exact arithmetic
-// for kappa's span). Memory: P^-1 (3r)^2 and the packed factor of P_c (covariance, lambda_c), (3r)^2 / 2, instead
+// for kappa's span). The query (issue 5) sums over the M <= r distinct pivot points and the L desired points only,
+// M + L kernel blocks independent of N (M = 42 / 43 at l = 100, 81 / 85 at l = 500 for N = 100 / 200): on a uniform
+// grid by a recurrence outward from the nearest grid point (E^gap tabulated, a direct exp every kReanchorCenters
+// centers), otherwise by vectorized exps. Memory: P^-1 (3r)^2 and the packed factor of P_c (covariance, lambda_c), (3r)^2 / 2, instead
 // of two (D N)^2 factors.
 // Deviation: the kernel is replaced by its rank-r Nystroem approximation; the residual (< kPivotTolerance
 // relative on the reference points) is added back exactly in the desired-point blocks; the results agree with the
@@ -73,7 +76,7 @@ class Kmp {
   int output_dim() const noexcept { return output_dim_; }
   const std::vector<double>& phases() const noexcept { return phases_; }
   const KmpHyperparameters& hyperparameters() const noexcept { return hyper_; }
-  // True when the phases are a uniform grid (the query then replaces N exps by a recurrence).
+  // True when the phases are a uniform grid (informational: the query sums over the pivot points, any grid).
   bool uniform_grid() const noexcept { return uniform_; }
   // Kernel values below this are dropped from sums (relative error contribution measured in tests).
   static constexpr double kTruncation = 1e-18;
@@ -88,6 +91,8 @@ class Kmp {
   static constexpr double kPivotTolerance = 1e-14;
   // Number r of pivots (the feature dimension per axis).
   int rank() const noexcept { return rank_; }
+  // Number M <= r of distinct pivot points: the query sums M + L kernel blocks, independent of N.
+  int num_query_centers() const noexcept { return num_centers_; }
 
   // (K + lambda Sigma)^-1 U of eq. (18) on the reference points, for tests and tools (alpha_n = (lambda
   // Sigma_n)^-1 (mu_n - xi(s_n)), from the feature-space solution).
@@ -99,10 +104,6 @@ class Kmp {
   friend class KmpAdaptation;
   friend class KmpNaive;
 
-  // Calls f(n, d = s - s_n, k(s, s_n)) for every reference point with k above kTruncation (a contiguous index
-  // range). Uniform grid: 3 exps and a recurrence outward from the nearest point.
-  template <class F>
-  void VisitSupport(double s, F&& f) const noexcept;
   // Features phi_o(s) = L_P^-1 kappa_o(s) for the derivative orders o < orders_ into the columns of phi (r x orders).
   void Features(double s, Eigen::Ref<Eigen::MatrixXd> phi) const noexcept;
   // Psi(s)^T (3r x D) from the features, axis-major: entry (r c + p, 3o + c) = phi_o(s)_p.
@@ -122,9 +123,6 @@ class Kmp {
   KmpHyperparameters hyper_;
   double l_ = 0.0;
   bool uniform_ = false;
-  double s0_ = 0.0, h_ = 0.0;
-  std::vector<double> gauss_table_;  // exp(-l h^2 m^2), m = 0 .. N-1
-  double support_radius_ = 0.0;
   int rank_ = 0;                      // r
   std::vector<int> pivot_point_;      // reference index n_p of pivot p
   std::vector<int> pivot_order_;      // derivative order o_p of pivot p
@@ -135,6 +133,25 @@ class Kmp {
   Eigen::VectorXd c0_;                // (L_P^-T (x) I3) w_0: un-adapted pivot-dual weights (3r)
   Eigen::VectorXd x0_;                // pivot-dual weights of w_0 scattered onto the D N reference slots
   Eigen::VectorXd alpha_;             // (K + lambda Sigma)^-1 U
+  // Query centers (issue 5): the M distinct pivot points, then kKmpMaxDesiredPoints slots for the desired points,
+  // padded to a multiple of kQueryChunk. Weights structure-of-arrays, 6 rows of center_capacity_: [a_0; a_1], the
+  // order-0 and order-1 dual weights per axis (zero where a point is not a pivot of that order).
+  static constexpr int kQueryChunk = 8;
+  int num_centers_ = 0;                // M
+  int center_capacity_ = 0;
+  std::vector<int> pivot_center_;      // center index m of pivot p
+  std::vector<int> center_point_;      // reference index of center m, ascending
+  // Uniform grid: the query walks outward from the nearest grid point over the centers with the recurrence
+  // k(s, s_{n0 +- m}) = k0 E^(+-m) g_m (E = exp(2 l d0 h), g_m = exp(-l h^2 m^2) tabulated), E^gap from a table.
+  static constexpr int kMaxRecurrenceGap = 32;  // larger gaps between centers: exps per center instead
+  static constexpr int kReanchorCenters = 16;   // a direct exp every this many centers bounds the rounding
+  std::vector<int> first_center_;      // first center at or above grid point n (N + 1 entries)
+  std::vector<double> gauss_table_;    // g_m, m = 0 .. N-1
+  int max_gap_ = 0;                    // largest index gap between centers (and to the grid's ends)
+  bool recurrence_ = false;            // uniform grid and max_gap_ <= kMaxRecurrenceGap, else exps per center
+  double s0_ = 0.0, h_ = 0.0;
+  Eigen::VectorXd center_phase0_;      // center phases (desired slots 0)
+  Eigen::VectorXd center_weight0_;     // 6 x capacity: the un-adapted weights c_0
 };
 
 // The workspace (Pinocchio-style Data) of one swing: the desired points, the Schur complement over them and the
@@ -151,11 +168,14 @@ class KmpAdaptation {
   explicit KmpAdaptation(const Kmp& kmp);
 
   // Sets the phases of L <= kKmpMaxDesiredPoints desired points (a): for the column blocks whose phase changed,
-  // the features Psi_j, X_j = P^-1 Psi_j^T and G_j: O(D r (3r)), independent of N; then
-  // S0 = C_0(D-bar, D-bar). Values are reset: until SetDesiredValues the model is un-adapted.
+  // the features Psi_j, X_j = P^-1 Psi_j^T (18 r^2) and G_j (an L_P^-T solve with 3 D right-hand sides, 9 r^2):
+  // independent of N; then the blocks of S0 = C_0(D-bar, D-bar) that involve a changed phase. Values are reset:
+  // until SetDesiredValues the model is un-adapted.
   // Phases outside [0, 1] are rejected (kPhaseOutOfRange), not clamped.
   KmpStatus SetDesiredPhases(const double* phases, int count) noexcept;
-  // New means and covariances at the phases set (b): a 6L solve and c = c_0 - G y (3r x 6L).
+  // New means and covariances at the phases set (b): a 6L solve and c = c_0 - G y (3r x 6L). The factor of the
+  // 6L Schur system is re-used while phases and covariances repeat (bitwise), and a covariance equal to the
+  // accepted one is not re-validated; a changed one costs its check and the 6L refactorization.
   KmpStatus SetDesiredValues(const Vector6d* means, const Matrix6d* covariances) noexcept;
   // (a) then (b).
   KmpStatus Adapt(const KmpDesiredPoint* points, int count) noexcept;
@@ -174,6 +194,10 @@ class KmpAdaptation {
   Vector6d QueryMeanDirect(double s) const noexcept;
   // The query's weights on the D N reference slots (pivot-dual: zero off the pivots), for tests.
   const Eigen::VectorXd& weights() const noexcept { return x_; }
+  // The desired points' weights y (D L; zero until the values are set), for tests.
+  Eigen::Ref<const Eigen::VectorXd> desired_weights() const noexcept {
+    return y_.head(values_set_ ? kmp_->output_dim() * count_ : 0);
+  }
 
   int num_desired_points() const noexcept { return count_; }
   bool values_set() const noexcept { return values_set_; }
@@ -199,17 +223,28 @@ class KmpAdaptation {
   bool v_valid_[kKmpMaxDesiredPoints] = {};
   bool v_cov_valid_[kKmpMaxDesiredPoints] = {};
   Matrix6d covariances_[kKmpMaxDesiredPoints];
+  // In place: the rows (r x W, row-major) of the feature blocks of one desired point, B <- L_P^-T B.
+  template <int W>
+  void BackSubstitutePivots(double* rows) const noexcept;
+  // Query weights of the centers from c_ and y_.
+  void FillCenterWeights() noexcept;
+
   Eigen::MatrixXd phi_;      // r x orders L_max: features of the desired phases
   Eigen::MatrixXd z_mean_;   // 3r x 6 L_max: X_j = P^-1 Psi_j^T
   Eigen::MatrixXd g_mean_;   // 3r x 6 L_max: G_j
   Eigen::MatrixXd z_cov_;    // 3r x 6 L_max: R_c^-1 Psi_j^T (covariance, computed on the first covariance query)
-  SmallMatrix s0_mean_;      // C_0(D-bar, D-bar)
+  SmallMatrix s0_mean_;      // C_0(D-bar, D-bar), fixed 6 L_max x 6 L_max layout (blocks recomputed when a phase moves)
+  bool s0_block_valid_[kKmpMaxDesiredPoints][kKmpMaxDesiredPoints] = {};
+  SmallMatrix chol_mean_;    // lower Cholesky factor of S = S0 + lambda Sigma-bar (fixed layout as s0_mean_)
+  bool chol_mean_valid_ = false;  // for the phases set and covariances_ (re-used while the covariances repeat)
   SmallMatrix chol_cov_;     // lower Cholesky factor of S_c
   SmallVector base_at_points_;  // xi_0(D-bar): un-adapted mean at the desired phases
   SmallVector y_;
   Eigen::VectorXd c_;        // pivot-dual weights (3r)
-  Eigen::VectorXd x_;        // query weights on the reference slots (D N)
-  Eigen::VectorXd x_scratch_;
+  Eigen::VectorXd x_;        // query weights on the reference slots (D N), for tests
+  Eigen::VectorXd center_phase_;   // query centers: pivot points, then the desired phases
+  Eigen::VectorXd center_weight_;  // 6 x capacity
+  Eigen::VectorXd rows_scratch_;   // r x 3 D, row-major: one desired point's blocks for the L_P^-T solve
   Eigen::MatrixXd phi_s_;    // r x orders: features of a covariance query phase
   Eigen::MatrixXd z_s_;      // 3r x D: Psi(s)^T scratch; R_c^-1 Psi(s)^T in the covariance query
 };

@@ -101,7 +101,10 @@ struct QcqpOptions {
   // (The sign test alone missed 6 of 8000 at 0.25, and 8 of 10,000 even at 0.1 once the geometric
   // start points were 4 instead of 6; a u_min just above 0 without them: 1 of 30,000 WholeBody
   // states at 2 m/s, by 8.7e-4 relative.)
-  // at most this many points; Brent's search on dV/du stops at this width in u or after this many steps
+  // (With the Newton refinement and the kinks taken only where s is at their bound at a neighbouring
+  // grid point: none either, offline, on the 3 x 100,000 states of the same three cases; worst +2.9e-14.)
+  // at most this many points; the Newton refinement on dV/du stops when its step or the bracket is below
+  // this width in u, or after this many steps
   double exact_grid_step = 0.5;
   int exact_max_grid_points = 64;
   double exact_u_tolerance = 1e-13;

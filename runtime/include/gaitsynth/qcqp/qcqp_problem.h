@@ -82,6 +82,9 @@ class QcqpProblem {
   // jumps up (the velocity limit stops binding); V is C^1 elsewhere.
   int num_kinks() const noexcept { return num_kinks_; }
   double kink(int k) const noexcept { return kinks_[k]; }
+  // the bound that meets its step bound at kink k: 2 axis + (0: the lower, f + v_min dT = s_min;
+  // 1: the upper, f + v_max dT = s_max)
+  int kink_bound(int k) const noexcept { return kink_bound_[k]; }
 
   // The per-dT subproblem of axis i (0 = x, 1 = y) at u = omega dT, E = e^u.
   void AxisQp(int i, double u, double E, BoxQp2d* qp) const noexcept;
@@ -139,6 +142,7 @@ class QcqpProblem {
   double sigma_t_ch_ = 0.0, sigma_t_sh_ = 0.0;
   double u_duration_min_ = 0.0, u_min_ = 0.0, u_max_ = 0.0;
   double kinks_[4] = {0, 0, 0, 0};
+  int kink_bound_[4] = {0, 0, 0, 0};
   int num_kinks_ = 0;
   bool linearized_ = false;
   bool chosen_step_com_ = false;
