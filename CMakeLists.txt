@@ -16,25 +16,26 @@ option(GAITSYNTH_SANITIZE "Build with ASan + UBSan" OFF)
 
 add_compile_options(-Wall -Wextra)
 
-# x86-64 with AVX2 and FMA (x86-64-v3: Intel Haswell 2013+, every AMD Zen) for the exact QCQP search only
+# x86-64 with AVX2 (Intel Haswell 2013+, every AMD Zen) for the exact QCQP search only
 # (runtime/src/qcqp/exact_search.cc): its grid evaluates two durations per 256-bit pass (measured on the
-# 10,000 benchmark states: median 0.95 -> 0.55 us). ON by default when the build machine runs such code; OFF
+# 10,000 benchmark states: median 0.95 -> 0.46 us). ON by default when the build machine runs AVX2 code; OFF
 # for binaries that must run on older x86-64 CPUs. One file only, and no Eigen in it: Debian's libceres.a is
 # built for baseline x86-64, and Eigen code compiled for two alignments in one program crashes (measured: the
-# trainer's GMR segfaulted when the whole project was built with -mavx2). Results agree to rounding either way
-# (ISO C++ mode: no implicit a * b + c contraction); the lane code has per-ISA symbol names (value_function.h).
+# trainer's GMR segfaulted when the whole project was built with -mavx2). With -ffp-contract=off (GCC would
+# otherwise fuse a * b + c once FMA is available) the same IEEE operations run in the same order as in the
+# baseline build, so both give the same numbers; the lane code has per-ISA symbol names (value_function.h).
 set(GAITSYNTH_AVX2_DEFAULT OFF)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND NOT CMAKE_CROSSCOMPILING)
   include(CheckCXXSourceRuns)
-  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
-  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
+  set(CMAKE_REQUIRED_FLAGS "-mavx2")
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
                         GAITSYNTH_HOST_HAS_AVX2)
   unset(CMAKE_REQUIRED_FLAGS)
   if(GAITSYNTH_HOST_HAS_AVX2)
     set(GAITSYNTH_AVX2_DEFAULT ON)
   endif()
 endif()
-option(GAITSYNTH_AVX2 "Compile the exact QCQP search for x86-64 CPUs with AVX2 and FMA (x86-64-v3)"
+option(GAITSYNTH_AVX2 "Compile the exact QCQP search for x86-64 CPUs with AVX2"
        ${GAITSYNTH_AVX2_DEFAULT})
 if(GAITSYNTH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -137,7 +138,7 @@ gaitsynth_add_module(runtime kmp DEPS gaitsynth_runtime_artifact)
 gaitsynth_add_module(runtime lip DEPS gaitsynth_runtime_core)
 gaitsynth_add_module(runtime qcqp DEPS gaitsynth_runtime_lip PRIVATE_DEPS NLopt::nlopt)
 if(GAITSYNTH_AVX2)
-  set_source_files_properties(runtime/src/qcqp/exact_search.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(runtime/src/qcqp/exact_search.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
 endif()
 gaitsynth_add_module(runtime config DEPS gaitsynth_runtime_qcqp PRIVATE_DEPS gaitsynth_proto)
 gaitsynth_add_module(runtime planner DEPS gaitsynth_runtime_kmp gaitsynth_runtime_config)
