@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -130,6 +131,32 @@ void RunSolves(benchmark::State& state, QcqpSolverType type, bool warm) {
   state.counters["p99_us"] = p99;
   if (t == 1 && std::isfinite(g_median[0][warm])) state.counters["slsqp_over_exact"] = median / g_median[0][warm];
 }
+
+// The clock the solves ran at: Google Benchmark's "MHz" is the CPU's nominal frequency (2096 MHz on the cloud
+// machines here), not its boost clock. A chain of dependent 1-cycle integer adds retires one add per cycle on
+// every x86-64 core, so adds per second is the effective clock (counter GHz), to compare this run with the
+// issue's ~3.3 GHz figures.
+void BM_EffectiveClock(benchmark::State& state) {
+#if defined(__x86_64__)
+  constexpr long kAdds = 200000000;
+  double best = 0.0;
+  for (auto _ : state) {
+    std::uint64_t x = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long i = 0; i < kAdds; i += 8) {
+      asm volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\t"
+                   "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    benchmark::DoNotOptimize(x);
+    best = std::max(best, kAdds / s / 1e9);
+  }
+  state.counters["GHz"] = best;
+#else
+  state.SkipWithError("x86-64 only");
+#endif
+}
+BENCHMARK(BM_EffectiveClock)->Iterations(5);
 
 void BM_QcqpExactCold(benchmark::State& s) { RunSolves(s, QcqpSolverType::kExact, false); }
 void BM_QcqpExactWarm(benchmark::State& s) { RunSolves(s, QcqpSolverType::kExact, true); }

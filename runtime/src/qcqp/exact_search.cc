@@ -19,8 +19,7 @@ struct Eval {
 // The bounds bits of Eval from lanes i (x), i + 1 (y) of z.
 template <class V>
 unsigned BoundBits(const LaneValue<V>& z, int i) noexcept {
-  return (z.s[i] <= z.s_lo[i] ? 1u : 0u) | (z.s[i] >= z.s_hi[i] ? 2u : 0u) | (z.s[i + 1] <= z.s_lo[i + 1] ? 4u : 0u) |
-         (z.s[i + 1] >= z.s_hi[i + 1] ? 8u : 0u);
+  return static_cast<unsigned>(z.bounds[i] | z.bounds[i + 1]);
 }
 
 // The grid of the search in increasing u: u_min, the geometric sub-points of a degenerate first cell
@@ -125,9 +124,10 @@ double HermiteRoot(const Eval& a, double ga, const Eval& b, double gb) noexcept 
 class Search {
  public:
   Search(const QcqpProblem& P, const QcqpOptions& o, ExactSearchResult* r) noexcept : P_(P), o_(o), r_(r) {
-    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &one_);
 #if defined(__AVX__)
     PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &two_);
+#else
+    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &one_);
 #endif
     r_->best.value = INFINITY;
     r_->evaluations = 0;
@@ -152,8 +152,14 @@ class Search {
     const double ch = 0.5 * (E + Einv), sh = 0.5 * (E - Einv);  // Eq. (4); (14) holds by construction
     double dv;
     const double v = P_.TimeCost(ch, sh, &dv);
+    // one point: on AVX the four-lane pass with the point twice (the same operations per lane as a V2)
+#if defined(__AVX__)
+    LaneValue<V4> z;
+    EvalLanes<V4, true>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
+#else
     LaneValue<V2> z;
     EvalLanes<V2, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
+#endif
     e->u = u;
     e->value = v + (z.value[0] + z.value[1]);
     e->dvalue = dv + (z.dvalue[0] + z.dvalue[1]);
@@ -351,9 +357,10 @@ class Search {
   const QcqpProblem& P_;
   const QcqpOptions& o_;
   ExactSearchResult* r_;
-  AxisLanes<V2> one_;
 #if defined(__AVX__)
   AxisLanes<V4> two_;
+#else
+  AxisLanes<V2> one_;
 #endif
   int grid_left_ = 0;  // grid points and kinks not yet evaluated
   bool cut_ = false;   // refinement wanted an evaluation beyond the budget
@@ -373,7 +380,8 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
   // cell. Otherwise V is smooth across it unless s touches the bound only in between, and even then V'
   // only jumps up there (V' from - to + is still a bracket whose root the refinement closes on).
   constexpr int kChunk = 64, kMaxKinks = 4;
-  Eval g[kChunk + 1], kinks[kMaxKinks], pts[kChunk + 1 + kMaxKinks];
+  Eval g[kChunk + 1], kinks[kMaxKinks];
+  const Eval* pts[kChunk + 1 + kMaxKinks];
   double us[kChunk + 1], Es[kChunk + 1];
   int kink_cell[kMaxKinks];
   us[0] = grid.u_lo(), Es[0] = grid.E_lo();
@@ -410,12 +418,12 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
     search.SetGridLeft(grid.Remaining() + (P.num_kinks() - next_kink));
     // the cells, kinks merged in
     int np = 0;
-    pts[np++] = g[0];
+    pts[np++] = &g[0];
     for (int j = 1, q = 0; j <= n; ++j) {
-      for (; q < m && kink_cell[q] == j; ++q) pts[np++] = kinks[q];
-      pts[np++] = g[j];
+      for (; q < m && kink_cell[q] == j; ++q) pts[np++] = &kinks[q];
+      pts[np++] = &g[j];
     }
-    for (int j = 1; j < np; ++j) search.Cell(pts[j - 1], pts[j], warm_u, 0);
+    for (int j = 1; j < np; ++j) search.Cell(*pts[j - 1], *pts[j], warm_u, 0);
     if (last_chunk) break;
     g[0] = g[n], us[0] = us[n], Es[0] = Es[n];
   }

@@ -119,10 +119,22 @@ inline void PackAxes(const QcqpProblem::Axis& x, const QcqpProblem::Axis& y, dou
 // with kCurvature the second derivative inside the current active set, and the minimizer. Value and
 // derivatives are computed from the residuals at the minimizer (as Objective does), not from the
 // expanded quadratic, which loses digits to cancellation.
+// bounds: per lane, the bit of the axis's s at its lower (bit 2 axis) or upper (bit 2 axis + 1) bound.
+template <class V>
+using LaneMask = decltype(V{} < V{});
 template <class V>
 struct LaneValue {
   V value, dvalue, dvalue_left, d2value, s, p, s_lo, s_hi;
+  LaneMask<V> bounds;
 };
+
+// the mask vector {x_bit, y_bit, x_bit, y_bit, ...} (lane i holds axis i % 2)
+template <class V>
+inline LaneMask<V> AxisBits(long x_bit, long y_bit) noexcept {
+  LaneMask<V> m{};
+  for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) m[i] = i % 2 == 0 ? x_bit : y_bit;
+  return m;
+}
 
 template <class V, bool kCurvature>
 inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) noexcept {
@@ -219,6 +231,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   out->p = p;
   out->s_lo = lo;
   out->s_hi = hi;
+  out->bounds = ((s <= lo) & AxisBits<V>(1, 4)) | ((s >= hi) & AxisBits<V>(2, 8));
 }
 
 }  // namespace GAITSYNTH_QCQP_LANES_ISA
