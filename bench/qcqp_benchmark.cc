@@ -4,7 +4,8 @@
 // step, a random push at a random time, then the CoM propagated exactly with the CoP of the
 // previous solve. "Warm" starts each solve from the previous tick's solution.
 // Reported: the mean per solve (Google Benchmark's time) and, as counters, the median and p99
-// per solve over the same 10,000 states (each state timed over 8 repeated solves), and on the SLSQP
+// per solve over the same 10,000 states (each state timed over 8 repeated solves, the fastest of 3 passes;
+// p99_one_pass_us: one pass, timer interrupts included, see Latencies), and on the SLSQP
 // rows the SLSQP / exact ratio of medians in the same mode (cold / cold, warm / warm) of this run
 // (`slsqp_over_exact`). Run: build/bench/qcqp_benchmark --benchmark_repetitions=5 (medians of the
 // repetitions in the *_median rows).
@@ -84,27 +85,38 @@ QcqpOptions Options(QcqpSolverType type, bool warm) {
   return o;
 }
 
-// Median and p99 of the per-solve latency (us) over all ticks, each timed over 8 solves.
-void Latencies(QcqpSolverType type, bool warm, double* median, double* p99) {
+// Median and p99 of the per-solve latency (us) over all ticks, each timed over 8 solves, in kPasses passes
+// over all ticks. A tick's latency is deterministic (same input, same path), but a timer interrupt (every
+// 1-4 ms) hits about 1 % of the 8-solve windows and adds microseconds: the p99 of one pass measures the
+// machine. So *median, *p99 are of each tick's fastest pass (the solver's own cost), *p99_one_pass of the
+// first pass (interrupts included).
+void Latencies(QcqpSolverType type, bool warm, double* median, double* p99, double* p99_one_pass) {
   QcqpSolver solver(Options(type, warm));
-  std::vector<double> lat;
-  lat.reserve(Ticks().size());
+  const std::vector<Tick>& ticks = Ticks();
+  std::vector<double> fastest(ticks.size(), INFINITY), first(ticks.size());
   QcqpSolution x;
   QcqpSummary sum;
-  constexpr int kRepeat = 8;
-  for (const Tick& t : Ticks()) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int r = 0; r < kRepeat; ++r) {
-      if (warm && t.has_previous) solver.SetWarmStart(t.previous, t.state.support_leg, t.state.t_e - 0.03);
-      solver.Solve(t.state, &x, &sum);
-      benchmark::DoNotOptimize(x);
+  constexpr int kRepeat = 8, kPasses = 3;
+  for (int pass = 0; pass < kPasses; ++pass) {
+    for (std::size_t i = 0; i < ticks.size(); ++i) {
+      const Tick& t = ticks[i];
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int r = 0; r < kRepeat; ++r) {
+        if (warm && t.has_previous) solver.SetWarmStart(t.previous, t.state.support_leg, t.state.t_e - 0.03);
+        solver.Solve(t.state, &x, &sum);
+        benchmark::DoNotOptimize(x);
+      }
+      const auto t1 = std::chrono::steady_clock::now();
+      const double us = std::chrono::duration<double, std::micro>(t1 - t0).count() / kRepeat;
+      fastest[i] = std::min(fastest[i], us);
+      if (pass == 0) first[i] = us;
     }
-    const auto t1 = std::chrono::steady_clock::now();
-    lat.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / kRepeat);
   }
-  std::sort(lat.begin(), lat.end());
-  *median = lat[lat.size() / 2];
-  *p99 = lat[lat.size() * 99 / 100];
+  std::sort(fastest.begin(), fastest.end());
+  std::sort(first.begin(), first.end());
+  *median = fastest[fastest.size() / 2];
+  *p99 = fastest[fastest.size() * 99 / 100];
+  *p99_one_pass = first[first.size() * 99 / 100];
 }
 
 // medians of this run, [solver][warm], for the ratios
@@ -123,12 +135,13 @@ void RunSolves(benchmark::State& state, QcqpSolverType type, bool warm) {
     benchmark::DoNotOptimize(x);
     if (++i == ticks.size()) i = 0;
   }
-  double median, p99;
-  Latencies(type, warm, &median, &p99);
+  double median, p99, p99_one_pass;
+  Latencies(type, warm, &median, &p99, &p99_one_pass);
   const int t = type == QcqpSolverType::kExact ? 0 : 1;
   g_median[t][warm] = median;
   state.counters["median_us"] = median;
   state.counters["p99_us"] = p99;
+  state.counters["p99_one_pass_us"] = p99_one_pass;
   if (t == 1 && std::isfinite(g_median[0][warm])) state.counters["slsqp_over_exact"] = median / g_median[0][warm];
 }
 
