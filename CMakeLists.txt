@@ -18,7 +18,7 @@ add_compile_options(-Wall -Wextra)
 
 # x86-64 with AVX2 (Intel Haswell 2013+, every AMD Zen) for the exact QCQP search only
 # (runtime/src/qcqp/exact_search.cc): its grid evaluates two durations per 256-bit pass (measured on the
-# 10,000 benchmark states: median 0.95 -> 0.46 us). ON by default when the build machine runs AVX2 code; OFF
+# 10,000 benchmark states: median 0.81 -> 0.47 us). ON by default when the build machine runs AVX2 code; OFF
 # for binaries that must run on older x86-64 CPUs. One file only, and no Eigen in it: Debian's libceres.a is
 # built for baseline x86-64, and Eigen code compiled for two alignments in one program crashes (measured: the
 # trainer's GMR segfaulted when the whole project was built with -mavx2). With -ffp-contract=off (GCC would
