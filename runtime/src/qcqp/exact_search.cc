@@ -193,8 +193,8 @@ class Search {
   }
 
   // Safeguarded Newton on dV/du in [lo, hi] with dV(lo) < 0 <= dV(hi), V smooth inside, from x in
-  // (lo, hi): Newton's step with the analytic d2V/du2 while it stays inside the bracket and at least
-  // halves the step before last; else false position with the Illinois weighting (which also closes
+  // (lo, hi): Newton's step with the analytic d2V/du2 while it stays inside the bracket and, after a
+  // Newton step, at least halves the step before last; else false position with the Illinois weighting (which also closes
   // on a root at an end of the bracket, where V' may jump), kept at least the tolerance inside the
   // bracket, or bisection if the bracket did not halve over the last two steps (d2V/du2 jumps where
   // the active set of the per-dT QPs changes). Stops when the Newton step or the bracket falls below
@@ -206,6 +206,7 @@ class Search {
     double dx = hi.u - lo.u, dx_old = dx;
     double width_1 = hi.u - lo.u, width_2 = INFINITY;  // the bracket one and two steps ago
     int side = 0, repeats = 0;  // the end the last point replaced (-1 lo, +1 hi), how many times in a row
+    bool newton_last = false;   // the last point came from a Newton step
     for (int it = 0; it < o_.exact_max_refine_iterations; ++it) {
       if (!NeedBudget()) break;
       EvalAt(x, &c);
@@ -227,7 +228,11 @@ class Search {
       const double step = c.d2value > 0.0 ? -c.dvalue / c.d2value : NAN;
       if (std::fabs(step) <= tol) break;  // Newton converged
       double xn = c.u + step;
-      if (!(xn > lo.u && xn < hi.u) || !(2.0 * std::fabs(step) <= std::fabs(dx_old))) {
+      // the halving test guards a run of Newton steps; after a false-position or bisection step (whose size
+      // says nothing about Newton's convergence) a Newton step inside the bracket is taken
+      const bool newton = xn > lo.u && xn < hi.u && (!newton_last || 2.0 * std::fabs(step) <= std::fabs(dx_old));
+      newton_last = newton;
+      if (!newton) {
         if (width > 0.5 * width_2) {
           xn = 0.5 * (lo.u + hi.u);
         } else {

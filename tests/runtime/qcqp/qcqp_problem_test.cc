@@ -110,6 +110,48 @@ TEST_P(QcqpProblemForms, ValueSlopeMatchesCentralDifferencesAwayFromKinks) {
   EXPECT_LT(worst, 4e-6);
 }
 
+// At a kink of V' (a swing-velocity bound meets its step bound, QcqpProblem::kink) the slope is the one from
+// the right, where the step bound holds s fixed: checked against a second-order forward difference, and
+// counted where the one-sided slopes differ (s sits on that bound). A rounding of f + v u to just inside the
+// bound once gave the left slope there, and the search crept onto the kink from the right (up to 24 steps).
+TEST_P(QcqpProblemForms, ValueSlopeAtAKinkIsTheSlopeFromTheRight) {
+  const QcqpOptions o = Options();
+  double worst = 0.0;
+  int tested = 0, jumps = 0;
+  for (const QcqpState& st : testing::RandomStates(3000, 31, 2.0)) {
+    QcqpProblem P;
+    ASSERT_TRUE(P.Setup(o, st));
+    for (int j = 0; j < P.num_kinks(); ++j) {
+      const double u = P.kink(j), h = 1e-6;
+      if (u - 2 * h < P.u_min() || u + 2 * h > P.u_max()) continue;
+      QcqpProblem::ValueAtU v0, vp, vpp, vm, vmm;
+      P.Value(u, std::exp(u), &v0);
+      P.Value(u + h, std::exp(u + h), &vp);
+      P.Value(u + 2 * h, std::exp(u + 2 * h), &vpp);
+      P.Value(u - h, std::exp(u - h), &vm);
+      P.Value(u - 2 * h, std::exp(u - 2 * h), &vmm);
+      // one active set on each side (another change within 2 h would spoil the differences)
+      bool same = true;
+      for (int i = 0; i < 2; ++i) {
+        same &= vp.s_active[i] == vpp.s_active[i] && vp.p_active[i] == vpp.p_active[i];
+        same &= vm.s_active[i] == vmm.s_active[i] && vm.p_active[i] == vmm.p_active[i];
+      }
+      if (!same) continue;
+      const double fd_right = (-3.0 * v0.value + 4.0 * vp.value - vpp.value) / (2 * h);
+      const double fd_left = (3.0 * v0.value - 4.0 * vm.value + vmm.value) / (2 * h);
+      const double scale = std::fabs(fd_right) + 1e4;
+      worst = std::max(worst, std::fabs(fd_right - v0.dvalue) / scale);
+      jumps += std::fabs(fd_right - fd_left) > 1e-3 * scale;
+      ++tested;
+    }
+  }
+  std::printf("measured slope at kinks vs forward differences: relative error %.3g over %d kinks (%d with a jump)\n",
+              worst, tested, jumps);
+  EXPECT_GT(jumps, 20);
+  // measured <= 2.6e-7 (second-order forward differences, h = 1e-6, relative to |V'| + 1e4); 10x
+  EXPECT_LT(worst, 3e-6);
+}
+
 // The analytic d2V/du2 (the exact search's Newton steps) against central differences of the analytic
 // dV/du, inside an active set; also where s rides a swing-velocity bound (s = f + v dT), counted.
 TEST_P(QcqpProblemForms, ValueCurvatureMatchesCentralDifferencesOfTheSlopeInsideAnActiveSet) {

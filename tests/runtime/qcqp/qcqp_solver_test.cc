@@ -250,11 +250,12 @@ TEST(QcqpSolver, BudgetLimitedSqpStillReturnsAFeasibleOutput) {
 // and allows budgets down to 25.
 TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) {
   QcqpOptions base;
-  base.exact_max_grid_points = 9;
+  // the coarsest grid allowed, so that the smallest budget allowed (grid + 16) is reached by enough states
+  base.exact_max_grid_points = 3;
   base.warm_start = false;
   const int min_budget = base.exact_max_grid_points + 16;
   int exact_hits = 0, cuts = 0;
-  for (const QcqpState& st : testing::RandomStates(40000, 111, 2.0)) {
+  for (const QcqpState& st : testing::RandomStates(80000, 111, 2.0)) {
     QcqpSolution x;
     QcqpSummary s;
     QcqpSolver free_solver(base);
@@ -281,8 +282,9 @@ TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) 
     ++cuts;
   }
   std::printf("budget = evaluations used: %d states, budget one less: %d\n", exact_hits, cuts);
-  // the generator reaches budgets >= 25 often enough to test both ways (40,000 states: the Newton refinement
-  // needs fewer evaluations than Brent did, so 20,000 gave only 24 such states)
+  // the generator reaches budgets >= 19 often enough to test both ways (80,000 states: 103 and 61; with a grid of
+  // 9 points no state needs the 25 evaluations that budget would allow since the Newton refinement takes Newton
+  // steps after a bisection and kinks carry their one-sided slopes)
   EXPECT_GT(exact_hits, 30);
   EXPECT_GT(cuts, 30);
 }

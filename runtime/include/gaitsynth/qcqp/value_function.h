@@ -201,7 +201,10 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     const auto at_lo = (fixed & (g_s > zero)) | (~fixed & at_lo_bound);
     const auto at_hi = (at_lo_bound | at_hi_bound) & ~at_lo;
     constexpr double kKinkTol = 1e-12;
-    const auto moving_lo = at_lo & (lo_v > a.s_min), moving_hi = at_hi & (hi_v < a.s_max);
+    // v_min < 0 < v_max (QcqpOptions::Validate): left of a kink the velocity bound holds s and moves, right
+    // of it the step bound holds s fixed; at the kink itself, where the computed f + v u sits within rounding of
+    // the step bound, the right derivative is that of the fixed bound and the left that of the moving one
+    const auto moving_lo = at_lo & (lo_v > a.s_min + kKinkTol), moving_hi = at_hi & (hi_v < a.s_max - kKinkTol);
     dv += Select(moving_lo, m_lo, zero) + Select(moving_hi, m_hi, zero);
     dv_left += Select(at_lo & (lo_v > a.s_min - kKinkTol), m_lo, zero) +
                Select(at_hi & (hi_v < a.s_max + kKinkTol), m_hi, zero);
