@@ -102,7 +102,9 @@ struct QcqpOptions {
   // start points were 4 instead of 6; a u_min just above 0 without them: 1 of 30,000 WholeBody
   // states at 2 m/s, by 8.7e-4 relative.)
   // (With the Newton refinement and the kinks taken only where s is at their bound at a neighbouring
-  // grid point: none either, offline, on the 3 x 100,000 states of the same three cases; worst +2.9e-14.)
+  // grid point: none either, offline, on the 3 x 100,000 states of the same three cases; worst +2.9e-14;
+  // with the right-hand slope at a kink and Newton steps after bisection: none on other 3 x 100,000
+  // (seeds 901-903), worst +6.1e-14.)
   // at most this many points; the Newton refinement on dV/du stops when its step or the bracket is below
   // this width in u, or after this many steps
   double exact_grid_step = 0.5;
