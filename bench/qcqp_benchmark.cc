@@ -146,23 +146,24 @@ void RunSolves(benchmark::State& state, QcqpSolverType type, bool warm) {
 }
 
 // The clock the solves ran at: Google Benchmark's "MHz" is the CPU's nominal frequency (2096 MHz on the cloud
-// machines here), not its boost clock. A chain of dependent 1-cycle integer adds retires one add per cycle on
-// every x86-64 core, so adds per second is the effective clock (counter GHz), to compare this run with the
-// issue's ~3.3 GHz figures.
+// machines here), not its boost clock. A chain of dependent 64-bit integer multiplies runs at one per 3 cycles on
+// x86-64 cores since Intel Nehalem and AMD Zen (imul r64, r64 latency 3; unlike an add of an immediate, which
+// recent Intel cores may fold at rename), so 3 x multiplies per second is the effective clock (counter GHz), to
+// compare this run with the issue's ~3.3 GHz figures.
 void BM_EffectiveClock(benchmark::State& state) {
 #if defined(__x86_64__)
-  constexpr long kAdds = 200000000;
+  constexpr long kMultiplies = 100000000;
   double best = 0.0;
   for (auto _ : state) {
-    std::uint64_t x = 0;
+    std::uint64_t x = 3, m = 0x9E3779B97F4A7C15ull;
     const auto t0 = std::chrono::steady_clock::now();
-    for (long i = 0; i < kAdds; i += 8) {
-      asm volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\t"
-                   "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
+    for (long i = 0; i < kMultiplies; i += 8) {
+      asm volatile("imul %1, %0\n\timul %1, %0\n\timul %1, %0\n\timul %1, %0\n\t"
+                   "imul %1, %0\n\timul %1, %0\n\timul %1, %0\n\timul %1, %0" : "+r"(x) : "r"(m));
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(x);
-    best = std::max(best, kAdds / s / 1e9);
+    best = std::max(best, 3.0 * kMultiplies / s / 1e9);
   }
   state.counters["GHz"] = best;
 #else

@@ -70,7 +70,7 @@ def main():
                      f"{context.get('date', '')}; Google Benchmark library built as {context.get('library_build_type', '?')} (the code under test is Release).")
         clock = next((r.get("GHz") for n, r in medians.items() if n.startswith("BM_EffectiveClock")), None)
         if clock:
-            lines.append(f"Effective clock during the run (BM_EffectiveClock, dependent integer adds): {clock:.2f} GHz "
+            lines.append(f"Effective clock during the run (BM_EffectiveClock, dependent integer multiplies): {clock:.2f} GHz "
                          "(the MHz above is the nominal frequency).")
         lines.append("")
     lines.append("| benchmark | median time (CPU; wall for `real_time` rows) | counters (medians) |")

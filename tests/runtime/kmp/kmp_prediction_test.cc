@@ -195,6 +195,9 @@ void ExpectAdaptedFastQueryMatchesDirect(const SyntheticOptions& o, const char* 
               "relative to the output\n", label, kmp.num_query_centers(), worst_floor, worst_output);
   // the bound of the un-adapted test above (recurrence / exps vs std::exp: a few eps of the floor)
   EXPECT_LT(worst_floor, 1e-13);
+  // relative to the output: measured <= 6.2e-9 (the hard desired points' weights cancel, so the floor is far
+  // above the output); about 10x
+  EXPECT_LT(worst_output, 7e-8);
 }
 
 TEST(Kmp, AdaptedFastQueryMatchesDirectSum) {

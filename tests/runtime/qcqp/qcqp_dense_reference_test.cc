@@ -85,5 +85,28 @@ TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceForTheWholeBodyPresetUnder
   EXPECT_GT(cold.multi_minima_states, 0);
 }
 
+// A grid finer than one chunk of the search (64 points, exact_search.cc) carries the last point of a chunk over
+// to the next and counts the kinks of later chunks against the budget: the same reference on such grids.
+TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceWhenTheGridSpansSeveralChunks) {
+  QcqpOptions o;
+  o.exact_grid_step = 0.01;
+  o.exact_max_grid_points = 300;
+  o.exact_max_evaluations = 600;
+  const DenseResult cold = CompareWithDenseReference("fine grid", o, 2000, 205, 2.0, false);
+  const DenseResult warm = CompareWithDenseReference("fine grid", o, 2000, 206, 2.0, true);
+  int multi_chunk = 0;
+  for (const QcqpState& st : testing::RandomStates(2000, 205, 2.0)) {
+    QcqpProblem P;
+    ASSERT_TRUE(P.Setup(o, st));
+    multi_chunk += (P.u_max() - P.u_min()) / o.exact_grid_step + 1 > 64;
+  }
+  std::printf("states whose grid spans more than one chunk: %d of 2000\n", multi_chunk);
+  EXPECT_GT(multi_chunk, 1000);
+  EXPECT_EQ(cold.misses, 0);
+  EXPECT_EQ(warm.misses, 0);
+  EXPECT_LT(cold.worst_excess, 5e-13);  // as above
+  EXPECT_LT(warm.worst_excess, 5e-13);
+}
+
 }  // namespace
 }  // namespace gaitsynth::qcqp

@@ -246,8 +246,7 @@ TEST(QcqpSolver, BudgetLimitedSqpStillReturnsAFeasibleOutput) {
 }
 
 // A budget reached exactly, with the search done, is not reported as exhausted; one evaluation less is.
-// exact_max_grid_points = 9 keeps the grid of the default step (u_max <= omega T_max = 3.98, 0.5 step)
-// and allows budgets down to 25.
+// exact_max_grid_points = 3 (a coarser grid than the default step's 9 points) allows budgets down to 19.
 TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) {
   QcqpOptions base;
   // the coarsest grid allowed, so that the smallest budget allowed (grid + 16) is reached by enough states
