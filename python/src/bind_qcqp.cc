@@ -75,7 +75,7 @@ void BindQcqp(py::module_& m) {
       .GS_RW(p_x_min).GS_RW(p_x_max).GS_RW(p_y_min).GS_RW(p_y_max).GS_RW(mirror_p_y_for_right_support)
       .GS_RW(bilinear_form).GS_RW(final_com_reference).GS_RW(solver).GS_RW(dcm_preview).GS_RW(warm_start)
       .GS_RW(exact_grid_step).GS_RW(exact_max_grid_points).GS_RW(exact_u_tolerance)
-      .GS_RW(exact_max_refine_iterations).GS_RW(sqp_max_evaluations).GS_RW(sqp_max_time).GS_RW(sqp_xtol_rel)
+      .GS_RW(exact_max_refine_iterations).GS_RW(exact_start_ratio_log2).GS_RW(sqp_max_evaluations).GS_RW(sqp_max_time).GS_RW(sqp_xtol_rel)
       .GS_RW(sqp_ftol_rel).GS_RW(sqp_equality_tolerance).GS_RW(sqp_feasibility_tolerance)
       .GS_RW(max_abs_com_position).GS_RW(max_abs_com_velocity).GS_RW(max_abs_cop).GS_RW(max_abs_swing_foot)
       .def("validate", [](const QcqpOptions& o) { Validated(o, "QcqpOptions"); },

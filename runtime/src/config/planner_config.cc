@@ -222,6 +222,7 @@ planner::PlannerOptions Convert(const proto::PlannerConfig& p, const std::string
   GAITSYNTH_TAKE(q, exact_max_grid_points, o.qcqp.exact_max_grid_points);
   GAITSYNTH_TAKE(q, exact_u_tolerance, o.qcqp.exact_u_tolerance);
   GAITSYNTH_TAKE(q, exact_max_refine_iterations, o.qcqp.exact_max_refine_iterations);
+  GAITSYNTH_TAKE(q, exact_start_ratio_log2, o.qcqp.exact_start_ratio_log2);
   GAITSYNTH_TAKE(q, sqp_max_evaluations, o.qcqp.sqp_max_evaluations);
   GAITSYNTH_TAKE(q, sqp_max_time, o.qcqp.sqp_max_time);
   GAITSYNTH_TAKE(q, sqp_xtol_rel, o.qcqp.sqp_xtol_rel);

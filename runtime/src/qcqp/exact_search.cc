@@ -27,7 +27,8 @@ unsigned BoundBits(const LaneValue<V>& z, int i) noexcept {
 // ExactSearch where they matter). e^u by running products where possible.
 class GridPoints {
  public:
-  GridPoints(const QcqpProblem& P, const QcqpOptions& o) noexcept : u_lo_(P.u_min()), u_hi_(P.u_max()) {
+  GridPoints(const QcqpProblem& P, const QcqpOptions& o) noexcept
+      : u_lo_(P.u_min()), u_hi_(P.u_max()), sub_log2_(o.exact_start_ratio_log2) {
     E_lo_ = u_lo_ == 0.0 ? 1.0 : std::exp(u_lo_);  // u_min = 0 once t_e >= T_min
     const double span = u_hi_ - u_lo_;
     if (!(span > 1e-14)) return;  // a single point
@@ -38,15 +39,16 @@ class GridPoints {
     // swing-velocity limits the step interval collapses; V can dip sharply right after such a
     // point (measured: V' from +8e8 to -3e7 within u = 5e-4 as the CoP saturates, then a local
     // minimum at u = 0.004), so the first cell gets geometric points u_lo + h R^-k, k = n_sub..1,
-    // R = 2^kSubLog2, down to kMinSubStep in u (0.03 ms).
-    // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8)
+    // R = 2^options.exact_start_ratio_log2, down to kMinSubStep in u (0.03 ms).
+    // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8; see the option)
     // This also holds for a u_lo just above 0 (t_e just below T_min; measured: u_lo = 1.3e-5, V' from
     // +4e8 to -1.6e8 by u = 0.006, minimum at u = 0.035, missed by the plain grid under a 2 m/s push
     // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < h counts as degenerate.
     const bool special_start = u_lo_ < h_ || u_lo_ > P.u_duration_min();
     frac_ = 1.0;  // R^-n_sub (powers of two: exact)
     if (special_start) {
-      while (n_sub_ < 12 && h_ * frac_ * kInvR >= kMinSubStep) ++n_sub_, frac_ *= kInvR;
+      const double inv_r = 1.0 / (1 << sub_log2_);
+      while (n_sub_ < 12 && h_ * frac_ * inv_r >= kMinSubStep) ++n_sub_, frac_ *= inv_r;
     }
     ratio_ = std::exp(h_);
     r_sub_ = n_sub_ > 0 ? std::exp(h_ * frac_) : ratio_;
@@ -73,8 +75,6 @@ class GridPoints {
   }
 
  private:
-  static constexpr int kSubLog2 = 3;
-  static constexpr double kInvR = 1.0 / (1 << kSubLog2);
   static constexpr double kMinSubStep = 1e-4;
 
   void MakeGridPoint() noexcept {
@@ -82,8 +82,8 @@ class GridPoints {
     if (j <= 0) {  // geometric sub-points of the first cell: e^{h R^-k} raised to the R-th power per point
       pending_u_ = u_lo_ + h_ * frac_;
       pending_E_ = E_lo_ * r_sub_;
-      for (int k = 0; k < kSubLog2; ++k) r_sub_ *= r_sub_;
-      frac_ *= 1.0 / kInvR;
+      for (int k = 0; k < sub_log2_; ++k) r_sub_ *= r_sub_;
+      frac_ *= static_cast<double>(1 << sub_log2_);
     } else {
       E_ *= ratio_;
       pending_u_ = j == n_ - 1 ? u_hi_ : u_lo_ + j * h_;
@@ -92,6 +92,7 @@ class GridPoints {
   }
 
   double u_lo_, u_hi_, E_lo_;
+  int sub_log2_;  // log2 of the ratio of the geometric points
   int n_ = 1, n_sub_ = 0, j_ = 1;
   double h_ = 0.0, r_sub_ = 1.0, ratio_ = 1.0, frac_ = 1.0, E_ = 1.0;
   double pending_u_ = 0.0, pending_E_ = 1.0, last_u_ = -INFINITY;
@@ -383,7 +384,11 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
   // A kink (a swing-velocity bound meets its step bound, QcqpProblem::kink) is where V' jumps up if
   // s rides that bound there; it becomes a cell end if s is at that bound at either grid point of its
   // cell. Otherwise V is smooth across it unless s touches the bound only in between, and even then V'
-  // only jumps up there (V' from - to + is still a bracket whose root the refinement closes on).
+  // only jumps up there (V' from - to + is still a bracket whose root the refinement closes on; a kink
+  // minimum beside a local maximum inside the same cell is left to the Hermite check). That last case is
+  // not exercised by the tests: an instrumented copy saw s at a kink's bound at neither grid end in 0 of
+  // 500,000 test states and in 2 of 4 million states with random weights, limits and options, neither a
+  // miss (independent review, 2026-12-18).
   constexpr int kChunk = 64, kMaxKinks = 4;
   Eval g[kChunk + 1], kinks[kMaxKinks];
   const Eval* pts[kChunk + 1 + kMaxKinks];

@@ -111,6 +111,8 @@ bool QcqpOptions::Validate(std::string* error) const {
             exact_max_grid_points, "in [3, 4096]");
   c.Positive("exact_u_tolerance", exact_u_tolerance);
   c.Require(exact_max_refine_iterations >= 1, "exact_max_refine_iterations", exact_max_refine_iterations, ">= 1");
+  c.Require(exact_start_ratio_log2 >= 1 && exact_start_ratio_log2 <= 4, "exact_start_ratio_log2",
+            exact_start_ratio_log2, "in [1, 4]");
   c.Require(exact_max_evaluations >= exact_max_grid_points + 16 && exact_max_evaluations <= 100000,
             "exact_max_evaluations", exact_max_evaluations,
             "in [exact_max_grid_points + 16 (" + Num(exact_max_grid_points + 16) + "), 100000]");

@@ -98,6 +98,7 @@ void ExpectOptionsEqual(const PlannerOptions& a, const PlannerOptions& b) {
   EXPECT_EQ(p.exact_max_grid_points, q.exact_max_grid_points);
   EXPECT_EQ(p.exact_u_tolerance, q.exact_u_tolerance);
   EXPECT_EQ(p.exact_max_refine_iterations, q.exact_max_refine_iterations);
+  EXPECT_EQ(p.exact_start_ratio_log2, q.exact_start_ratio_log2);
   EXPECT_EQ(p.sqp_max_evaluations, q.sqp_max_evaluations);
   EXPECT_EQ(p.sqp_max_time, q.sqp_max_time);
   EXPECT_EQ(p.sqp_xtol_rel, q.sqp_xtol_rel);

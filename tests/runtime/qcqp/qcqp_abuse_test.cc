@@ -243,7 +243,7 @@ TEST(QcqpAbuse, SlsqpReturnsFiniteBoundedOutputsAndAStatusForEveryAbusiveState) 
 // kInvalidOptions on every call, with finite outputs inside the sanitized bounds.
 std::vector<QcqpOptions> BrokenOptions() {
   std::vector<QcqpOptions> out;
-  for (int k = 0; k < 11; ++k) {
+  for (int k = 0; k < 12; ++k) {
     QcqpOptions o;
     if (k == 0) o.s_x_min = 0.3;  // > s_x_max
     if (k == 1) o.s_y_abs_min = 0.3, o.s_y_abs_max = 0.1;
@@ -256,6 +256,7 @@ std::vector<QcqpOptions> BrokenOptions() {
     if (k == 8) o.exact_grid_step = 0.0;
     if (k == 9) o.sdot_x_max = -0.5;
     if (k == 10) o.exact_max_evaluations = 10;  // below the grid
+    if (k == 11) o.exact_start_ratio_log2 = 0;  // no geometric start points
     out.push_back(o);
   }
   return out;

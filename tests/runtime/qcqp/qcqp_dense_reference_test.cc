@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <vector>
 
 #include "gaitsynth/qcqp/qcqp_solver.h"
 #include "runtime/qcqp/qcqp_reference.h"
@@ -106,6 +108,38 @@ TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceWhenTheGridSpansSeveralChu
   EXPECT_EQ(warm.misses, 0);
   EXPECT_LT(cold.worst_excess, 5e-13);  // as above
   EXPECT_LT(warm.worst_excess, 5e-13);
+}
+
+// Much slower swing-velocity limits than Table V and swing feet far off (limits often relaxed): a dip just
+// after u_min can fall between two geometric start points at ratio 8 (found by an independent review: state
+// 22578 of these, 0.26 % above the reference; SLSQP returns the same point). Denser start points (ratio 4,
+// exact_start_ratio_log2 = 2) find it: the option's documented use, checked on the same states.
+TEST(QcqpDenseReference, DenserStartPointsFindTheDipAfterUMinUnderSlowSwingVelocityLimits) {
+  QcqpOptions o;
+  o.sdot_x_min = -0.3, o.sdot_x_max = 0.4, o.sdot_y_min = -0.3, o.sdot_y_max = 0.3;
+  std::mt19937_64 rng(304 * 7 + 1);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<QcqpState> states = testing::RandomStates(30000, 304, 2.0);
+  for (QcqpState& st : states) st.swing_x += 0.8 * (2 * U(rng) - 1), st.swing_y += 0.3 * (2 * U(rng) - 1);
+  const auto misses = [&](int ratio_log2, int from, int to) {
+    QcqpOptions q = o;
+    q.exact_start_ratio_log2 = ratio_log2;
+    QcqpSolver exact(q);
+    int n = 0;
+    for (int i = from; i < to; ++i) {
+      QcqpSolution x;
+      QcqpSummary s;
+      exact.Solve(states[i], &x, &s);
+      EXPECT_TRUE(s.usable);
+      const double ref = testing::Reference(exact.problem()).GlobalMin(kReferencePoints, true, 50);
+      n += s.cost > ref + 1e-9 * std::max(1.0, std::fabs(s.cost));
+    }
+    return n;
+  };
+  // the state of the review (index 22578 of these) and 2000 around it
+  EXPECT_EQ(misses(3, 22578, 22579), 1);
+  EXPECT_EQ(misses(2, 22578, 22579), 0);
+  EXPECT_EQ(misses(2, 21000, 23000), 0);
 }
 
 }  // namespace

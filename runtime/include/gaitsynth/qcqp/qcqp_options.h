@@ -111,6 +111,13 @@ struct QcqpOptions {
   int exact_max_grid_points = 64;
   double exact_u_tolerance = 1e-13;
   int exact_max_refine_iterations = 60;
+  // exact method: the first grid cell after u_min (where V can dip within 5e-4 in u) gets geometric points
+  // u_min + h R^-k, R = 2^exact_start_ratio_log2, down to 1e-4 in u. 3 (R = 8) for the paper's limits (Table V):
+  // no miss on the dense references above. With much slower swing-velocity limits a dip can fall between
+  // two such points: sdot in [-0.3, 0.4] x [-0.3, 0.3] m/s and the swing foot up to 0.8 m off, 1 miss in
+  // 30,000 states (by 0.26 %, SLSQP misses it too) with 3, none with 2 (R = 4), which costs 1.2 more
+  // evaluations per solve (8.3 -> 9.5 on the default limits). In [1, 4].
+  int exact_start_ratio_log2 = 3;
   // exact method: budget of evaluations of V per solve (grid, kinks, splits, refinement); must exceed
   // exact_max_grid_points + 16 so that the grid always completes; reaching it gives kMaxIterations
   int exact_max_evaluations = 256;
