@@ -195,9 +195,9 @@ class Search {
 
   // Safeguarded Newton on dV/du in [lo, hi] with dV(lo) < 0 <= dV(hi), V smooth inside, from x in
   // (lo, hi): Newton's step with the analytic d2V/du2 while it stays inside the bracket and, after a
-  // Newton step, at least halves the step before last; else false position with the Illinois weighting (which also closes
-  // on a root at an end of the bracket, where V' may jump), kept at least the tolerance inside the
-  // bracket, or bisection if the bracket did not halve over the last two steps (d2V/du2 jumps where
+  // Newton step, at least halves the step before last; else false position with the Illinois weighting
+  // (which also closes on a root at an end of the bracket, where V' may jump), kept at least the
+  // tolerance inside the bracket, or bisection if the bracket did not halve over the last two steps (d2V/du2 jumps where
   // the active set of the per-dT QPs changes). Stops when the Newton step or the bracket falls below
   // the tolerance; returns the last point evaluated (u = NaN if none).
   Eval Refine(Eval lo, Eval hi, double x) noexcept {
