@@ -167,7 +167,8 @@ void BindQcqp(py::module_& m) {
   py::class_<planner::LoopOptions> loop(m, "LoopOptions", "The per-tick loop (QCQP period 0.05 s, Sec. V).");
 #define GS_RW(field) def_readwrite(#field, &planner::LoopOptions::field)
   loop.GS_RW(qcqp_period_s).GS_RW(switch_time_tolerance_s).GS_RW(max_tick_interval_s).GS_RW(max_com_offset)
-      .GS_RW(max_com_speed).GS_RW(max_cop_offset);
+      .GS_RW(max_com_speed).GS_RW(max_cop_offset)
+      .GS_RW(push_anticipation_s).GS_RW(push_detection_threshold);
 #undef GS_RW
   DefKeywordInit(loop);
   py::class_<planner::PlannerOptions> planner_options(m, "PlannerOptions",

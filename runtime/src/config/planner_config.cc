@@ -245,6 +245,8 @@ planner::PlannerOptions Convert(const proto::PlannerConfig& p, const std::string
   GAITSYNTH_TAKE(l, max_com_offset, o.planner.max_com_offset);
   GAITSYNTH_TAKE(l, max_com_speed, o.planner.max_com_speed);
   GAITSYNTH_TAKE(l, max_cop_offset, o.planner.max_cop_offset);
+  GAITSYNTH_TAKE(l, push_anticipation_s, o.planner.push_anticipation_s);
+  GAITSYNTH_TAKE(l, push_detection_threshold, o.planner.push_detection_threshold);
 
   std::string error;
   if (!o.Validate(&error)) throw Error(where(FieldPathOf(error)) + error);

@@ -103,7 +103,12 @@ bool PlannerOptions::Validate(std::string* error) const {
   c.Positive("planner.max_com_offset", planner.max_com_offset);
   c.Positive("planner.max_com_speed", planner.max_com_speed);
   c.Positive("planner.max_cop_offset", planner.max_cop_offset);
+  c.NonNegative("planner.push_anticipation_s", planner.push_anticipation_s);
+  c.Positive("planner.push_detection_threshold", planner.push_detection_threshold);
   if (c.ok()) {
+    // a force assumed to last beyond the slowest step is no longer a push: 1 s is 3.3 LIP time constants
+    c.Require(planner.push_anticipation_s <= 1.0, "planner.push_anticipation_s", planner.push_anticipation_s,
+              "<= 1 s");
     c.Require(planner.switch_time_tolerance_s < planner.qcqp_period_s, "planner.switch_time_tolerance_s",
               planner.switch_time_tolerance_s, "< planner.qcqp_period_s (" + Num(planner.qcqp_period_s) + ")");
   }

@@ -23,6 +23,12 @@ LipAxisState PropagateAxisWithForce(const LipAxisState& state, double p, double 
 
 double Dcm(const LipAxisState& state, double omega) noexcept { return state.c + state.cdot / omega; }
 
+LipAxisState HeldForceOffset(double a, double omega, double h) noexcept {
+  // the forced deviation at h, (a/omega^2 (cosh omega h - 1), a/omega sinh omega h), propagated back by -h
+  const double w2 = omega * omega;
+  return {a / w2 * (1.0 - std::cosh(omega * h)), a / omega * std::sinh(omega * h)};
+}
+
 LipState PropagatePiecewise(const LipState& state, const LipSegment* segments, std::size_t count,
                             double omega, double mass) noexcept {
   LipState s = state;

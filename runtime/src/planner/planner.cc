@@ -189,6 +189,45 @@ std::unique_ptr<Planner> Planner::Create(const PlannerOptions& options, const Km
 
 ReferenceState Planner::ReferenceStateAt(double t) const noexcept { return plan_.StateAt(t - t0_); }
 
+void Planner::ObservePush(const PlannerInput& in, bool sample_valid) noexcept {
+  // Deviation (beyond the paper, LoopOptions::push_anticipation_s): the velocity's deviation from the LIP
+  // prediction (eq. 3) over the tick with the measured CoP (the one applied over it) is what an external
+  // acceleration a held over the tick adds, a sinh(omega dt)/omega. A push lasts: per axis the estimate is the
+  // smaller of this tick's and the previous tick's when both have the same sign, else 0, so a one-tick spike (an
+  // impact, a velocity step of the estimator) is not taken for a force held for h (a 0.2 m/s step would be
+  // 100 m/s^2); then zero below the detection threshold (rounding, sensor noise). No estimate without a valid
+  // sample or across a tick of no or too long duration
+  Eigen::Vector2d a = Eigen::Vector2d::Zero();
+  const double dt = in.t - push_sample_t_;
+  if (options_.planner.push_anticipation_s <= 0.0) {
+    out_.push_acceleration = a;
+    return;
+  }
+  Eigen::Vector2d raw = Eigen::Vector2d::Zero();
+  if (sample_valid && have_push_sample_ && dt > kTimeEpsilon && dt <= options_.planner.max_tick_interval_s &&
+      Finite(in.cop)) {
+    const lip::LipState predicted = Propagate(push_sample_, in.cop, omega_, dt);
+    const double gain = omega_ / std::sinh(omega_ * dt);
+    raw = gain * (in.com_velocity - Eigen::Vector2d(predicted.x.cdot, predicted.y.cdot));
+    for (int i = 0; i < 2; ++i) {
+      const double lasting = raw[i] * push_raw_prev_[i] > 0.0
+                                 ? std::copysign(std::min(std::abs(raw[i]), std::abs(push_raw_prev_[i])), raw[i])
+                                 : 0.0;
+      a[i] = std::abs(lasting) > options_.planner.push_detection_threshold ? lasting : 0.0;
+    }
+  }
+  push_raw_prev_ = raw.allFinite() ? raw : Eigen::Vector2d::Zero();
+  if (sample_valid) {
+    push_sample_.x = {in.com_position.x(), in.com_velocity.x()};
+    push_sample_.y = {in.com_position.y(), in.com_velocity.y()};
+    push_sample_t_ = in.t;
+    have_push_sample_ = true;
+  } else {
+    have_push_sample_ = false;
+  }
+  out_.push_acceleration = a;
+}
+
 void Planner::Reset(double t0) noexcept {
   t0_ = t0;
   t_last_ = t0;
@@ -235,6 +274,9 @@ void Planner::Reset(double t0) noexcept {
   frozen_ = false;
   gap_ticks_ = 0;
   gap_t_ = t0;
+  have_push_sample_ = false;
+  push_sample_t_ = t0;
+  push_raw_prev_.setZero();
   out_.com_position_used = ref.com_position;
   out_.com_velocity_used = ref.com_velocity;
   out_.cop_used = cop_applied_;
@@ -451,6 +493,7 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
   out_.swing_replanned = false;
   out_.swing_ground_clamped = false;
   t_last_ = in.t;
+  ObservePush(in, !faults_.enabled || !out_.com_predicted);
 
   // step switch when t_e reaches the optimized T (never before the swing foot's touchdown)
   double t_e = in.t - step_start_;
@@ -462,7 +505,12 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
 
   // QCQP at each step switch and every qcqp_period_s, with the step fixed once the landing is committed (late
   // in the swing, SwingSafetyOptions::commit_phase); none after touchdown: the step is fixed until the switch
-  const bool due = !started_ || out_.step_switched ||
+  // ... and at once when the estimated push changed by more than its detection threshold since the last solve
+  // (its onset and end, LoopOptions::push_anticipation_s)
+  const bool push_changed =
+      (out_.push_acceleration - out_.push_acceleration_at_solve).cwiseAbs().maxCoeff() >
+      options_.planner.push_detection_threshold;
+  const bool due = !started_ || out_.step_switched || push_changed ||
                    in.t - t_last_solve_ >= options_.planner.qcqp_period_s - options_.planner.switch_time_tolerance_s;
   if (safety_.commit_landing && swing_started_ && !committed_ && t_e < touchdown_ - kTimeEpsilon) {
     // Deviation (item 1 of the swing fix): late in the swing the landing point and touchdown are committed
@@ -550,6 +598,19 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
   s.p_y = in.cop.y() - d_.y();
   s.swing_x = swing_p_W_.x() - d_.x();
   s.swing_y = swing_p_W_.y() - d_.y();
+  // push anticipation (beyond the paper, LoopOptions::push_anticipation_s): the estimated external acceleration
+  // held for h more moves the state at any time after h as the offset lip::HeldForceOffset now would; the QCQP
+  // plans from that state, the CoM reference (FillOutput) stays on the measured one
+  const double h = options_.planner.push_anticipation_s;
+  const Eigen::Vector2d a_ext = out_.push_acceleration;
+  if (h > 0.0 && (a_ext.x() != 0.0 || a_ext.y() != 0.0)) {
+    const lip::LipAxisState ox = lip::HeldForceOffset(a_ext.x(), omega_, h);
+    const lip::LipAxisState oy = lip::HeldForceOffset(a_ext.y(), omega_, h);
+    s.c_x += ox.c;
+    s.c_y += oy.c;
+    s.cdot_x += ox.cdot;
+    s.cdot_y += oy.cdot;
+  }
   // Eq. (9): s_ref = d^ref_{i+1} - d_i with d_i the actual support foot
   const Eigen::Vector2d d_ref_next = plan_.Footstep(step_ + 1);
   s.s_x_ref = d_ref_next.x() - d_.x();
@@ -601,8 +662,9 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
     out_.solved = false;
     return;
   }
-  state_at_solve_.x = {s.c_x, s.cdot_x};
-  state_at_solve_.y = {s.c_y, s.cdot_y};
+  state_at_solve_.x = {in.com_position.x() - d_.x(), in.com_velocity.x()};
+  state_at_solve_.y = {in.com_position.y() - d_.y(), in.com_velocity.y()};
+  out_.push_acceleration_at_solve = a_ext;
   t_e_at_solve_ = t_e;
   t_last_solve_ = in.t;
   out_.solved = true;

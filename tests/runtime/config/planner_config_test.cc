@@ -70,6 +70,8 @@ void ExpectOptionsEqual(const PlannerOptions& a, const PlannerOptions& b) {
   EXPECT_EQ(a.planner.max_com_offset, b.planner.max_com_offset);
   EXPECT_EQ(a.planner.max_com_speed, b.planner.max_com_speed);
   EXPECT_EQ(a.planner.max_cop_offset, b.planner.max_cop_offset);
+  EXPECT_EQ(a.planner.push_anticipation_s, b.planner.push_anticipation_s);
+  EXPECT_EQ(a.planner.push_detection_threshold, b.planner.push_detection_threshold);
   const qcqp::QcqpOptions& p = a.qcqp;
   const qcqp::QcqpOptions& q = b.qcqp;
   ExpectWeightsEqual(p.weights, q.weights);

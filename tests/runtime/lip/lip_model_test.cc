@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -74,6 +75,30 @@ TEST(LipModel, PiecewisePropagationMatchesRk4AcrossSegments) {
   EXPECT_NEAR(exact.x.cdot, x.cdot, 2e-12);
   EXPECT_NEAR(exact.y.c, y.c, 2e-12);
   EXPECT_NEAR(exact.y.cdot, y.cdot, 2e-12);
+}
+
+// Issue 15's push anticipation: a force held for h, then none, lands on the free trajectory of the offset state,
+// checked against RK4 of the forced system (an independent integrator) over random states, forces, h and later times.
+TEST(LipModel, HeldForceOffsetStartsTheFreeTrajectoryTheForceLeadsTo) {
+  const double omega = Omega(9.81, 0.89);
+  std::mt19937 rng(15);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.0, 1.0);
+  double worst = 0.0;
+  for (int k = 0; k < 50; ++k) {
+    const LipAxisState s0{0.1 * u(rng), 0.5 * u(rng)};
+    const double p = 0.05 * u(rng), a = 6.0 * u(rng), h = 0.3 * pos(rng), tau = 0.5 * pos(rng);
+    const LipAxisState forced = Rk4(Rk4(s0, p, a, omega, h, 1e-4), p, 0.0, omega, tau, 1e-4);
+    const LipAxisState o = HeldForceOffset(a, omega, h);
+    const LipAxisState free = PropagateAxis({s0.c + o.c, s0.cdot + o.cdot}, p, omega, h + tau);
+    worst = std::max({worst, std::abs(free.c - forced.c), std::abs(free.cdot - forced.cdot)});
+    // the DCM offset in closed form
+    EXPECT_NEAR(o.c + o.cdot / omega, a / (omega * omega) * (1.0 - std::exp(-omega * h)), 1e-15);
+  }
+  // RK4 at 1e-4 s: measured 1.6e-14
+  EXPECT_LT(worst, 1e-12);
+  // nothing held, nothing moved
+  EXPECT_EQ(HeldForceOffset(3.0, omega, 0.0).c, 0.0);
+  EXPECT_EQ(HeldForceOffset(3.0, omega, 0.0).cdot, 0.0);
 }
 
 TEST(LipModel, DcmIsPositionPlusVelocityOverOmega) {

@@ -34,6 +34,12 @@ LipAxisState PropagateAxis(const LipAxisState& state, double p, double omega, do
 LipAxisState PropagateAxisWithForce(const LipAxisState& state, double p, double a, double omega,
                                     double t) noexcept;
 
+// The state offset that a constant external acceleration a held for h is equivalent to (issue 15's push
+// anticipation): at any time after h the forced state equals the free state started from state + offset, both
+// with the same CoP, since the LIP is linear; eq. (3) run back from h: (a/omega^2 (1 - cosh omega h),
+// a/omega sinh omega h), a DCM offset of a/omega^2 (1 - e^{-omega h}).
+LipAxisState HeldForceOffset(double a, double omega, double h) noexcept;
+
 // Divergent component of motion (capture point) xi = c + cdot / omega.
 double Dcm(const LipAxisState& state, double omega) noexcept;
 

@@ -196,6 +196,11 @@ struct PlannerOutput {
 
   qcqp::QcqpSummary qcqp_summary;  // of the last solve
 
+  // push anticipation (LoopOptions::push_anticipation_s > 0; else zero): the external acceleration f/m estimated
+  // this tick (world, m/s^2, per axis zero below push_detection_threshold) and the one the last solve anticipated
+  Eigen::Vector2d push_acceleration = Eigen::Vector2d::Zero();
+  Eigen::Vector2d push_acceleration_at_solve = Eigen::Vector2d::Zero();
+
   // sensor faults (SensorFaultOptions): this tick's bits, the bits seen since Reset, the CoM actually used
   std::uint32_t faults = 0;
   std::uint32_t faults_seen = 0;
@@ -272,6 +277,8 @@ class Planner {
   // SensorFaultOptions policy: false if the tick is rejected; else *used is the input to plan from
   bool FilterInput(const PlannerInput& in, PlannerInput* used, PlannerStatus* status) noexcept;
   void CountFaults() noexcept;  // this tick's faults into the counters
+  // push anticipation (LoopOptions::push_anticipation_s): the external acceleration from this tick's sample
+  void ObservePush(const PlannerInput& in, bool sample_valid) noexcept;
   void SwitchStep(double t) noexcept;
   bool SwitchDue(double t) const noexcept;  // a tick at t switches the step
   void Solve(const PlannerInput& in, double t_e) noexcept;
@@ -341,6 +348,12 @@ class Planner {
   bool frozen_ = false;
   int gap_ticks_ = 0;          // consecutive ticks beyond a time gap (gap_confirm_ticks)
   double gap_t_ = 0.0;         // stamp of the last of them
+
+  // push anticipation (ObservePush): the last valid CoM sample (world) and its time
+  lip::LipState push_sample_;
+  double push_sample_t_ = 0.0;
+  bool have_push_sample_ = false;
+  Eigen::Vector2d push_raw_prev_ = Eigen::Vector2d::Zero();  // the previous tick's estimate before the filter
 
   PlannerOutput out_;
 };
