@@ -71,6 +71,23 @@ class PlannerTest(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(c)) and np.all(np.isfinite(cdot)))
         self.assertTrue(all(o.status == "ok" for o in outs))
 
+    def test_push_anticipation_estimates_the_push_and_solves_at_once(self):
+        options = gs.load_planner_config(CONFIG)
+        options.planner.push_anticipation_s = 0.1
+        planner = gs.Planner(options, self.model)
+        outs, _, _ = self.walk(planner, 2.6, push=(150.0, 112.5, 2.3, 0.1))
+        mass = options.robot.mass
+        pushed = [o for o in outs if 2.3 + 0.003 < o.t < 2.4]
+        quiet = [o for o in outs if o.t < 2.3 or o.t > 2.403]
+        # the force over the mass from the second pushed tick on (planner.h ObservePush), 0 elsewhere
+        for o in pushed:
+            np.testing.assert_allclose(o.push_acceleration, [150.0 / mass, 112.5 / mass], atol=1e-9)
+        self.assertTrue(all(not np.any(o.push_acceleration) for o in quiet))
+        # the solve on detection (not 0.05 s later)
+        first = next(o for o in outs if np.any(o.push_acceleration))
+        self.assertTrue(first.solved)
+        np.testing.assert_array_equal(first.push_acceleration_at_solve, first.push_acceleration)
+
     def test_bad_ticks_are_rejected_and_the_output_held(self):
         planner = gs.Planner(self.options, self.model)
         ref = planner.reference_state_at(0.0)

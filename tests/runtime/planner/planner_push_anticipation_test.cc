@@ -70,7 +70,7 @@ HeldPush ThePush() {
 }
 
 TEST(PlannerPushAnticipation, EstimatesAHeldForceExactlyFromItsSecondTickAndNothingElse) {
-  Planner planner(Anticipating(0.2), SyntheticKmp());
+  Planner planner(Anticipating(0.1), SyntheticKmp());
   std::vector<PlannerOutput> out;
   const HeldPush push = ThePush();
   RunWithPush(&planner, 1500, push, &out);
@@ -93,7 +93,7 @@ TEST(PlannerPushAnticipation, EstimatesAHeldForceExactlyFromItsSecondTickAndNoth
 
 TEST(PlannerPushAnticipation, SolvesOnTheTickThePushIsDetectedAndAtItsEnd) {
   // Sec. V's 0.05 s period: without anticipation the push at 2.0 s waits for the next periodic solve
-  Planner planner(Anticipating(0.2), SyntheticKmp());
+  Planner planner(Anticipating(0.1), SyntheticKmp());
   std::vector<PlannerOutput> out;
   const HeldPush push = ThePush();
   RunWithPush(&planner, 1500, push, &out);
@@ -109,7 +109,7 @@ TEST(PlannerPushAnticipation, SolvesOnTheTickThePushIsDetectedAndAtItsEnd) {
 }
 
 TEST(PlannerPushAnticipation, MovesTheCopTowardsThePushBeforeTheNextPeriodicSolve) {
-  Planner off(PlannerOptions(), SyntheticKmp()), on(Anticipating(0.2), SyntheticKmp());
+  Planner off(PlannerOptions(), SyntheticKmp()), on(Anticipating(0.1), SyntheticKmp());
   std::vector<PlannerOutput> a, b;
   const HeldPush push = ThePush();
   RunWithPush(&off, 1300, push, &a);
@@ -124,7 +124,7 @@ TEST(PlannerPushAnticipation, MovesTheCopTowardsThePushBeforeTheNextPeriodicSolv
 }
 
 TEST(PlannerPushAnticipation, WithoutAPushTheOutputsAreBitwiseThoseWithoutAnticipation) {
-  Planner off(PlannerOptions(), SyntheticKmp()), on(Anticipating(0.2), SyntheticKmp());
+  Planner off(PlannerOptions(), SyntheticKmp()), on(Anticipating(0.1), SyntheticKmp());
   std::vector<PlannerOutput> a, b;
   RunWithPush(&off, 3500, HeldPush(), &a);
   RunWithPush(&on, 3500, HeldPush(), &b);
@@ -144,7 +144,7 @@ TEST(PlannerPushAnticipation, WithoutAPushTheOutputsAreBitwiseThoseWithoutAntici
 
 TEST(PlannerPushAnticipation, AnImpulseIsNotTakenForAHeldForce) {
   // a velocity step of 0.2 m/s in one tick (an impact): 100 m/s^2 over one interval, nothing after
-  Planner planner(Anticipating(0.2), SyntheticKmp());
+  Planner planner(Anticipating(0.1), SyntheticKmp());
   std::vector<PlannerOutput> out;
   HeldPush impulse;
   impulse.first = impulse.last = 1000;
@@ -154,7 +154,7 @@ TEST(PlannerPushAnticipation, AnImpulseIsNotTakenForAHeldForce) {
 }
 
 TEST(PlannerPushAnticipation, TickAllocatesNothingThroughAPush) {
-  Planner planner(Anticipating(0.2), SyntheticKmp());
+  Planner planner(Anticipating(0.1), SyntheticKmp());
   RunWithPush(&planner, 10, HeldPush(), nullptr);  // warm-up
   planner.Reset(0.0);
   const long n = gaitsynth::testing::AllocationsDuring([&] { RunWithPush(&planner, 2000, ThePush(), nullptr); });

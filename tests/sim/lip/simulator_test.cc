@@ -276,10 +276,18 @@ planner::PlannerOptions CaptureAware(planner::PlannerOptions o, double period) {
   return o;
 }
 
+// ... with the push anticipation of the planner (planner.push_anticipation_s, docs/capture_aware.md)
+planner::PlannerOptions Anticipating(planner::PlannerOptions o, double h) {
+  o.planner.push_anticipation_s = h;
+  return o;
+}
+
 TEST_F(SimulatorTest, CaptureAwareWalkWithoutPushesStaysOnTheReference) {
   const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
-  for (double period : {0.05, 0.002}) {
-    const planner::PlannerOptions o = OptionsForScenario(CaptureAware(config_, period), s);
+  for (const planner::PlannerOptions& c :
+       {CaptureAware(config_, 0.05), CaptureAware(config_, 0.002), Anticipating(CaptureAware(config_, 0.05), 0.1)}) {
+    const double period = c.planner.qcqp_period_s;
+    const planner::PlannerOptions o = OptionsForScenario(c, s);
     Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
     const SimResult r = sim.Run(s, 0.0);
     EXPECT_FALSE(r.fell);
@@ -325,6 +333,37 @@ TEST_F(SimulatorTest, CaptureAwareSec5aRecoversMoreAndKeepsTheStepDirections) {
   EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.sp_y; }), -0.04);
   // the bisection's bracket
   EXPECT_FALSE(sim.Run(s, k + 0.02).recovered);
+}
+
+// Issue 15's Sec. V.A target (>= 0.70 of the bound 0.740) at Sec. V's 0.05 s: the capture mode with the planner's
+// push anticipation (a solve at the detection, the force assumed to last 0.1 s more). The step directions of the
+// paper hold at that scale, and re-solving every tick reaches 0.72.
+TEST_F(SimulatorTest, CaptureAwareWithPushAnticipationMeetsTheSec5aTargetAtSecVPeriod) {
+  const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
+  const planner::PlannerOptions o = OptionsForScenario(Anticipating(CaptureAware(config_, 0.05), 0.1), s);
+  Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
+  const double k = sim.MaxPushScale(s, 0.005);
+  std::printf("Sec. V.A largest recoverable scale, capture-aware + anticipation at 0.05 s: %.4f\n", k);
+  EXPECT_GE(k, 0.70);
+  EXPECT_LT(k, 0.740);
+  const SimResult r = sim.Run(s, k);
+  EXPECT_FALSE(r.fell);
+  EXPECT_TRUE(r.recovered) << r.recovery_note;
+  const auto w4 = Window(r, 2.1, 2.8, 3);
+  ASSERT_FALSE(w4.empty());
+  EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.s_x; }), 0.15);
+  EXPECT_LT(MinOf(w4, [](const SimSample& q) { return std::abs(q.s_y); }), 0.15);
+  const auto w7 = Window(r, 4.5, 5.3, 6);
+  ASSERT_FALSE(w7.empty());
+  EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.s_x; }), 0.08);
+  EXPECT_FALSE(sim.Run(s, k + 0.02).recovered);
+  // every tick
+  const planner::PlannerOptions e = OptionsForScenario(Anticipating(CaptureAware(config_, 0.002), 0.1), s);
+  Simulator every(e, e, kmp_, model_.conventions.swing_convention);
+  const double k_every = every.MaxPushScale(s, 0.005);
+  std::printf("... every tick: %.4f\n", k_every);
+  EXPECT_GE(k_every, 0.72);
+  EXPECT_LT(k_every, 0.740);
 }
 
 }  // namespace

@@ -149,6 +149,33 @@ TEST_F(SoakTest, CaptureAwareOneHourNeverFallsAndAllocatesNothing) {
   EXPECT_LT(s.max_settled_footstep_error, 2e-3);
 }
 
+// ... and with the push anticipation of the planner at Sec. V's 0.05 s (planner.push_anticipation_s = 0.1 s, the
+// configuration of docs/capture_aware.md), with every sensor fault injected: the estimate sees NaN bursts, frozen
+// samples, CoP outliers and jittered periods; no fall, every push recovered, no allocation.
+TEST_F(SoakTest, PushAnticipationTenMinutesWithEverySensorFaultNeverFalls) {
+  planner::PlannerOptions o = config_;
+  o.qcqp.capture_constraint = true;
+  o.planner.push_anticipation_s = 0.1;
+  SoakOptions so = Options(600.0);
+  so.seed = 2;
+  so.faults = SensorFaultModel::FromNames("all", 5);
+  Soak soak(walk_, o, kmp_, model_.conventions.swing_convention, so);
+  soak.Advance(30.0);
+  const long n = AllocationsDuring([&] { soak.Advance(600.0); });
+  const SoakStats& s = soak.stats();
+  std::printf("anticipation soak 10 min with faults: %d pushes (max %.1f N), fell %d, footstep error %.4f m, recovery "
+              "max %d steps, %d unrecovered, %d fault ticks, %ld allocations\n",
+              s.pushes, s.max_push_N, s.fell, s.max_footstep_error, s.max_recovery_steps, s.unrecovered_pushes,
+              s.fault_ticks, n);
+  EXPECT_TRUE(soak.done());
+  EXPECT_EQ(n, 0);
+  EXPECT_FALSE(s.fell) << s.fall_reason << " at " << s.fall_time;
+  EXPECT_GT(s.pushes, 70);
+  EXPECT_EQ(s.unrecovered_pushes, 0);
+  EXPECT_LT(s.max_footstep_error, 0.15);
+  EXPECT_GT(s.injected.nan_ticks, 1000);
+}
+
 TEST_F(SoakTest, TenMinutesWithEverySensorFaultAndPushesNeverFalls) {
   SoakOptions o = Options(600.0);
   o.seed = 2;

@@ -160,5 +160,35 @@ TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
   }
 }
 
+// The same cells with the planner's push anticipation at Sec. V's 0.05 s (planner.push_anticipation_s = 0.1 s) and
+// the capture mode: the median target (>= 0.95) is met; the worst cells stay the mid-swing onsets that the kept
+// touchdown of issue 12 limits (docs/capture_aware.md), below the 0.85 target.
+TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
+  const KmpModel model = MakeSyntheticSwingModel();
+  const Kmp kmp(model);
+  const planner::PlannerOptions today =
+      LoadConfigOrDefault(GAITSYNTH_SOURCE_DIR "/artifacts/config/comanplus.pbtxt", nullptr, nullptr);
+  planner::PlannerOptions anticipating = today;
+  anticipating.qcqp.capture_constraint = true;
+  anticipating.planner.push_anticipation_s = 0.1;
+  const Scenario base = LoadScenario(GAITSYNTH_SOURCE_DIR "/artifacts/scenarios/sec5a_push_recovery.pbtxt");
+  SweepOptions o;
+  o.strategies = {Strategy::kAnkleStepping};
+  o.directions = 8;
+  o.phases = 2;
+  const SweepResult a = RunSweep(base, today, kmp, model.conventions.swing_convention, o);
+  const SweepResult b = RunSweep(base, anticipating, kmp, model.conventions.swing_convention, o);
+  ASSERT_EQ(b.points.size(), 16u);
+  const Strategy s = Strategy::kAnkleStepping;
+  std::printf("ratio tolerated / bound, capture-aware + anticipation at 0.05 s: median %.3f worst %.3f\n",
+              b.MedianRatio(s), b.WorstRatio(s));
+  EXPECT_GE(b.MedianRatio(s), 0.95);
+  EXPECT_LT(b.MedianRatio(s), 1.0);
+  for (std::size_t k = 0; k < b.points.size(); ++k) {
+    EXPECT_LE(b.points[k].max_force_N, b.points[k].bound_N + o.force_tolerance) << k;  // no controller beats it
+    EXPECT_GE(b.points[k].max_force_N, a.points[k].max_force_N - o.force_tolerance) << k;
+  }
+}
+
 }  // namespace
 }  // namespace gaitsynth::sim
