@@ -44,7 +44,8 @@ const SampleField kFields[] = {
     {"swing_x", &WholeBodySample::swing_x}, {"swing_y", &WholeBodySample::swing_y},
     {"swing_z", &WholeBodySample::swing_z}, {"pelvis_z", &WholeBodySample::pelvis_z},
     {"tilt_deg", &WholeBodySample::tilt_deg}, {"force_x", &WholeBodySample::force_x},
-    {"force_y", &WholeBodySample::force_y}, {"max_torque_ratio", &WholeBodySample::max_torque_ratio},
+    {"force_y", &WholeBodySample::force_y}, {"a_push_x", &WholeBodySample::a_push_x},
+    {"a_push_y", &WholeBodySample::a_push_y}, {"max_torque_ratio", &WholeBodySample::max_torque_ratio},
 };
 
 // N x k array of one vector channel of the samples (torque, q, q_ref, qpos).

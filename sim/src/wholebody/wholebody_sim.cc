@@ -415,6 +415,8 @@ WholeBodySimResult WholeBodySimulator::RunOnce(const Scenario& scenario_in, doub
           s.swing_ref_x = po.swing_foot_position.x();
           s.swing_ref_y = po.swing_foot_position.y();
           s.swing_ref_z = po.swing_foot_position.z();
+          s.a_push_x = po.push_acceleration.x();
+          s.a_push_y = po.push_acceleration.y();
         }
         s.swing_x = sw.x();
         s.swing_y = sw.y();
@@ -626,7 +628,7 @@ std::string WholeBodySamplesCsv(const WholeBodySimResult& r) {
   o << "t,phase,step,support_right,c_x,c_y,c_z,cdot_x,cdot_y,ce_x,ce_y,ce_z,cedot_x,cedot_y,c_ref_x,c_ref_y,"
        "cdot_ref_x,cdot_ref_y,c_cmd_x,c_cmd_y,p_x,p_y,pm_x,pm_y,p_ref_x,p_ref_y,p_d_x,p_d_y,support_x,support_y,"
        "next_x,next_y,s_x,s_y,T,swing_ref_x,swing_ref_y,swing_ref_z,swing_x,swing_y,swing_z,swinging,trunk,L_x,L_y,pelvis_z,"
-       "tilt_deg,force_x,force_y,max_torque_ratio,ankle_clamped";
+       "tilt_deg,force_x,force_y,a_push_x,a_push_y,max_torque_ratio,ankle_clamped";
   const std::size_t nu = r.samples.empty() ? 0 : r.samples.front().torque.size();
   // per joint, named by the joint (actuator order) when the run knows the names
   auto name = [&](std::size_t u) {
@@ -652,7 +654,10 @@ std::string WholeBodySamplesCsv(const WholeBodySimResult& r) {
       put(v);
     }
     o << "," << s.swinging;
-    for (double v : {s.trunk, s.L_x, s.L_y, s.pelvis_z, s.tilt_deg, s.force_x, s.force_y, s.max_torque_ratio}) put(v);
+    for (double v : {s.trunk, s.L_x, s.L_y, s.pelvis_z, s.tilt_deg, s.force_x, s.force_y, s.a_push_x, s.a_push_y,
+                     s.max_torque_ratio}) {
+      put(v);
+    }
     o << "," << s.ankle_clamped;
     for (double v : s.torque) put(v);
     for (double v : s.q) put(v);

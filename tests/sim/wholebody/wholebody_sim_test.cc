@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <map>
 #include <memory>
 #include <string>
@@ -35,7 +38,9 @@ WholeBodySimOptions SimOptions() {
 }
 
 // One run per (scenario, variant), shared by the tests of this binary (each run is 10-20 s of simulated time).
-enum class Variant { kDefault, kNoStabilizer, kNoStepping, kOracle };
+// kAnticipating: the capture-aware QCQP with the planner's push anticipation (issue 15, docs/capture_aware.md),
+// recorded
+enum class Variant { kDefault, kNoStabilizer, kNoStepping, kOracle, kAnticipating };
 const WholeBodySimResult& RunOf(const std::string& scenario, Variant variant = Variant::kDefault) {
   static std::map<std::pair<std::string, int>, WholeBodySimResult> cache;
   const auto key = std::make_pair(scenario, static_cast<int>(variant));
@@ -47,6 +52,11 @@ const WholeBodySimResult& RunOf(const std::string& scenario, Variant variant = V
   if (variant == Variant::kNoStabilizer) so.controller.stabilizer.enabled = false;
   if (variant == Variant::kNoStepping) po = ApplyStrategy(po, Strategy::kAnkle, sc.default_step);
   if (variant == Variant::kOracle) so.oracle_state = true;
+  if (variant == Variant::kAnticipating) {
+    po.qcqp.capture_constraint = true;
+    po.planner.push_anticipation_s = 0.1;
+    so.record = true;
+  }
   WholeBodySimulator sim(po, ShippedKmp(), so);
   return cache.emplace(key, sim.Run(sc)).first->second;
 }
@@ -105,6 +115,37 @@ TEST(WholeBodySim, LateralPushesOfSecVB2AreRecoveredByWiderSteps) {
   double widest = 0.0;
   for (const WholeBodyStep& s : r.steps) widest = std::max(widest, std::abs(s.s_y));
   EXPECT_GT(widest, 0.206 + 0.03);  // a crossing or widened step answers the push
+}
+
+// Issue 15 on the multibody: the capture-aware QCQP with push anticipation recovers the Sec. V.B.2 pushes, and the
+// planner's estimate of the push (from the estimator's CoM and the F/T CoP, what a robot has) is the applied force
+// over the mass within the multibody's deviation from the LIP; without a push it stays (almost) silent.
+TEST(WholeBodySim, PushAnticipationEstimatesTheSecVB2PushesAndRecoversThem) {
+  const WholeBodySimResult& r = RunOf("sec5b2_stepping_in_place", Variant::kAnticipating);
+  ASSERT_FALSE(r.fell) << Why(r);
+  EXPECT_TRUE(r.recovered) << Why(r);
+  const double mass = wholebody::WholeBodyPlannerOptions().robot.mass;
+  std::vector<double> error;
+  int quiet = 0, false_alarms = 0;
+  for (std::size_t k = 2; k < r.samples.size(); ++k) {
+    const WholeBodySample& s = r.samples[k];
+    // the push over the two previous intervals (the estimate's persistence, planner.cc ObservePush)
+    const bool pushed = r.samples[k - 1].force_y != 0.0 && r.samples[k - 2].force_y != 0.0;
+    const bool none = s.force_y == 0.0 && r.samples[k - 1].force_y == 0.0 && r.samples[k - 2].force_y == 0.0;
+    if (pushed) error.push_back(std::abs(s.a_push_y - r.samples[k - 1].force_y / mass));
+    if (none && s.phase == 2) {
+      ++quiet;
+      false_alarms += (s.a_push_x != 0.0 || s.a_push_y != 0.0) ? 1 : 0;
+    }
+  }
+  ASSERT_GT(error.size(), 80u);  // two pushes of 50 ticks
+  std::sort(error.begin(), error.end());
+  const double median = error[error.size() / 2];
+  std::printf("push estimate error (y): median %.3f, max %.3f m/s^2 of %.3f; %d of %d quiet ticks with an estimate\n",
+              median, error.back(), 150.0 / mass, false_alarms, quiet);
+  // measured median 0.10 m/s^2 (4 % of the push's 2.34 m/s^2), 0.3 % of the quiet ticks above the threshold
+  EXPECT_LT(median, 0.3);
+  EXPECT_LT(false_alarms, quiet / 50);
 }
 
 // Negative controls: without the stabilizer, or without stepping (ankle strategy only), the same pushes fell

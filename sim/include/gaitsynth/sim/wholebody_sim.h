@@ -80,6 +80,7 @@ struct WholeBodySample {
   double L_x = 0, L_y = 0;             // true centroidal angular momentum (N m s)
   double pelvis_z = 0, tilt_deg = 0;
   double force_x = 0, force_y = 0;    // push
+  double a_push_x = 0, a_push_y = 0;  // the planner's estimate of force / mass (planner.push_anticipation_s > 0)
   double max_torque_ratio = 0;
   int ankle_clamped = 0;
   std::vector<double> torque;         // actuator order
