@@ -143,7 +143,7 @@ TEST(WholeBodySim, PushAnticipationEstimatesTheSecVB2PushesAndRecoversThem) {
   const double median = error[error.size() / 2];
   std::printf("push estimate error (y): median %.3f, max %.3f m/s^2 of %.3f; %d of %d quiet ticks with an estimate\n",
               median, error.back(), 150.0 / mass, false_alarms, quiet);
-  // measured median 0.10 m/s^2 (4 % of the push's 2.34 m/s^2), 0.3 % of the quiet ticks above the threshold
+  // measured median 0.086 m/s^2 (4 % of the push's 2.34 m/s^2), max 0.48; 48 of 9396 quiet ticks (0.5 %) with an estimate
   EXPECT_LT(median, 0.3);
   EXPECT_LT(false_alarms, quiet / 50);
 }
