@@ -270,6 +270,18 @@ TEST_F(SimulatorTest, OutputsNameEveryChannel) {
 // Issue 15: the capture-aware QCQP (qcqp.capture_constraint) re-solved every tick (planner.qcqp_period_s = 2 ms
 // instead of Sec. V's 0.05 s), the best of the variants measured in docs/capture_aware.md. The un-pushed gait is
 // still the planner's exact fixed point, and the Sec. V.A step directions hold at its largest recoverable scale.
+// The paper's Sec. V.A step directions: after the forward-left push (4th step) longer and narrower, after the
+// backward-right push (7th step) shorter.
+void ExpectSec5aStepDirections(const SimResult& r) {
+  const auto w4 = Window(r, 2.1, 2.8, 3);
+  ASSERT_FALSE(w4.empty());
+  EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.s_x; }), 0.15);
+  EXPECT_LT(MinOf(w4, [](const SimSample& q) { return std::abs(q.s_y); }), 0.15);
+  const auto w7 = Window(r, 4.5, 5.3, 6);
+  ASSERT_FALSE(w7.empty());
+  EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.s_x; }), 0.08);
+}
+
 planner::PlannerOptions CaptureAware(planner::PlannerOptions o, double period) {
   o.qcqp.capture_constraint = true;
   o.planner.qcqp_period_s = period;
@@ -316,19 +328,17 @@ TEST_F(SimulatorTest, CaptureAwareSec5aRecoversMoreAndKeepsTheStepDirections) {
   const SimResult r = sim.Run(s, k);
   EXPECT_FALSE(r.fell);
   EXPECT_TRUE(r.recovered) << r.recovery_note;
-  // after the forward-left push (4th step, left support): longer, narrower, CoP in the front outer corner
+  ExpectSec5aStepDirections(r);
+  // after the forward-left push (4th step, left support): CoP in the front outer corner
   const auto w4 = Window(r, 2.1, 2.8, 3);
   ASSERT_FALSE(w4.empty());
   EXPECT_EQ(w4.front().support_right, 0);
-  EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.s_x; }), 0.15);
-  EXPECT_LT(MinOf(w4, [](const SimSample& q) { return std::abs(q.s_y); }), 0.15);
   EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.sp_x; }), 0.06);
   EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.sp_y; }), 0.04);
-  // after the backward-right push (7th step, right support): shorter, CoP back-right
+  // after the backward-right push (7th step, right support): CoP back-right
   const auto w7 = Window(r, 4.5, 5.3, 6);
   ASSERT_FALSE(w7.empty());
   EXPECT_EQ(w7.front().support_right, 1);
-  EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.s_x; }), 0.08);
   EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.sp_x; }), -0.025);
   EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.sp_y; }), -0.04);
   // the bisection's bracket
@@ -349,18 +359,11 @@ TEST_F(SimulatorTest, CaptureAwareWithPushAnticipationMeetsTheSec5aTargetAtSecVP
   const SimResult r = sim.Run(s, k);
   EXPECT_FALSE(r.fell);
   EXPECT_TRUE(r.recovered) << r.recovery_note;
-  const auto w4 = Window(r, 2.1, 2.8, 3);
-  ASSERT_FALSE(w4.empty());
-  EXPECT_GT(MaxOf(w4, [](const SimSample& q) { return q.s_x; }), 0.15);
-  EXPECT_LT(MinOf(w4, [](const SimSample& q) { return std::abs(q.s_y); }), 0.15);
-  const auto w7 = Window(r, 4.5, 5.3, 6);
-  ASSERT_FALSE(w7.empty());
-  EXPECT_LT(MinOf(w7, [](const SimSample& q) { return q.s_x; }), 0.08);
+  ExpectSec5aStepDirections(r);
   EXPECT_FALSE(sim.Run(s, k + 0.02).recovered);
   // every tick
   const planner::PlannerOptions e = OptionsForScenario(Anticipating(CaptureAware(config_, 0.002), 0.1), s);
-  Simulator every(e, e, kmp_, model_.conventions.swing_convention);
-  const double k_every = every.MaxPushScale(s, 0.005);
+  const double k_every = Simulator(e, e, kmp_, model_.conventions.swing_convention).MaxPushScale(s, 0.005);
   std::printf("... every tick: %.4f\n", k_every);
   EXPECT_GE(k_every, 0.72);
   EXPECT_LT(k_every, 0.740);

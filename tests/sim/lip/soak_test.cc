@@ -59,6 +59,14 @@ class SoakTest : public ::testing::Test {
     return o;
   }
 
+  // ten minutes with every injected sensor fault (seeded)
+  SoakOptions FaultSoakOptions() {
+    SoakOptions o = Options(600.0);
+    o.seed = 2;
+    o.faults = SensorFaultModel::FromNames("all", 5);
+    return o;
+  }
+
   KmpModel model_;
   Kmp kmp_;
   planner::PlannerOptions config_;
@@ -156,10 +164,7 @@ TEST_F(SoakTest, PushAnticipationTenMinutesWithEverySensorFaultNeverFalls) {
   planner::PlannerOptions o = config_;
   o.qcqp.capture_constraint = true;
   o.planner.push_anticipation_s = 0.1;
-  SoakOptions so = Options(600.0);
-  so.seed = 2;
-  so.faults = SensorFaultModel::FromNames("all", 5);
-  Soak soak(walk_, o, kmp_, model_.conventions.swing_convention, so);
+  Soak soak(walk_, o, kmp_, model_.conventions.swing_convention, FaultSoakOptions());
   soak.Advance(30.0);
   const long n = AllocationsDuring([&] { soak.Advance(600.0); });
   const SoakStats& s = soak.stats();
@@ -177,10 +182,7 @@ TEST_F(SoakTest, PushAnticipationTenMinutesWithEverySensorFaultNeverFalls) {
 }
 
 TEST_F(SoakTest, TenMinutesWithEverySensorFaultAndPushesNeverFalls) {
-  SoakOptions o = Options(600.0);
-  o.seed = 2;
-  o.faults = SensorFaultModel::FromNames("all", 5);
-  Soak soak(walk_, config_, kmp_, model_.conventions.swing_convention, o);
+  Soak soak(walk_, config_, kmp_, model_.conventions.swing_convention, FaultSoakOptions());
   soak.Advance(30.0);
   const long n = AllocationsDuring([&] { soak.Advance(600.0); });
   const SoakStats& s = soak.stats();

@@ -126,21 +126,34 @@ TEST(Sweep, SteppingOnlyReturnsToTheFootstepsAfterAForwardPush) {
 // cell's capturability bound, today's optimizer (Sec. V's 0.05 s) against the capture-aware mode every tick. The
 // issue's targets (median >= 0.95, worst >= 0.85) are not met; this pins what is (docs/capture_aware.md), to the
 // bisection's resolution (2 N against bounds of 142 N and more: 0.015 in a ratio).
-TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
-  const KmpModel model = MakeSyntheticSwingModel();
-  const Kmp kmp(model);
-  const planner::PlannerOptions today =
+// The Fig. 9 cells of issue 15 (ankle + stepping, 8 directions x 2 onsets of the 4th step of Sec. V.A's walk) on the
+// synthetic swing model, for a configuration derived from the shipped one.
+struct Fig9Cells {
+  KmpModel model = MakeSyntheticSwingModel();
+  Kmp kmp{model};
+  planner::PlannerOptions today =
       LoadConfigOrDefault(GAITSYNTH_SOURCE_DIR "/artifacts/config/comanplus.pbtxt", nullptr, nullptr);
-  planner::PlannerOptions capture = today;
+  Scenario base = LoadScenario(GAITSYNTH_SOURCE_DIR "/artifacts/scenarios/sec5a_push_recovery.pbtxt");
+  SweepOptions o = [] {
+    SweepOptions so;
+    so.strategies = {Strategy::kAnkleStepping};
+    so.directions = 8;
+    so.phases = 2;
+    return so;
+  }();
+  SweepResult Run(const planner::PlannerOptions& config) const {
+    return RunSweep(base, config, kmp, model.conventions.swing_convention, o);
+  }
+};
+
+TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
+  const Fig9Cells cells;
+  const SweepOptions& o = cells.o;
+  planner::PlannerOptions capture = cells.today;
   capture.qcqp.capture_constraint = true;
   capture.planner.qcqp_period_s = 0.002;
-  const Scenario base = LoadScenario(GAITSYNTH_SOURCE_DIR "/artifacts/scenarios/sec5a_push_recovery.pbtxt");
-  SweepOptions o;
-  o.strategies = {Strategy::kAnkleStepping};
-  o.directions = 8;
-  o.phases = 2;
-  const SweepResult a = RunSweep(base, today, kmp, model.conventions.swing_convention, o);
-  const SweepResult b = RunSweep(base, capture, kmp, model.conventions.swing_convention, o);
+  const SweepResult a = cells.Run(cells.today);
+  const SweepResult b = cells.Run(capture);
   ASSERT_EQ(a.points.size(), 16u);
   ASSERT_EQ(b.points.size(), 16u);
   const Strategy s = Strategy::kAnkleStepping;
@@ -164,20 +177,13 @@ TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
 // the capture mode: the median target (>= 0.95) is met; the worst cells stay the mid-swing onsets that the kept
 // touchdown of issue 12 limits (docs/capture_aware.md), below the 0.85 target.
 TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
-  const KmpModel model = MakeSyntheticSwingModel();
-  const Kmp kmp(model);
-  const planner::PlannerOptions today =
-      LoadConfigOrDefault(GAITSYNTH_SOURCE_DIR "/artifacts/config/comanplus.pbtxt", nullptr, nullptr);
-  planner::PlannerOptions anticipating = today;
+  const Fig9Cells cells;
+  const SweepOptions& o = cells.o;
+  planner::PlannerOptions anticipating = cells.today;
   anticipating.qcqp.capture_constraint = true;
   anticipating.planner.push_anticipation_s = 0.1;
-  const Scenario base = LoadScenario(GAITSYNTH_SOURCE_DIR "/artifacts/scenarios/sec5a_push_recovery.pbtxt");
-  SweepOptions o;
-  o.strategies = {Strategy::kAnkleStepping};
-  o.directions = 8;
-  o.phases = 2;
-  const SweepResult a = RunSweep(base, today, kmp, model.conventions.swing_convention, o);
-  const SweepResult b = RunSweep(base, anticipating, kmp, model.conventions.swing_convention, o);
+  const SweepResult a = cells.Run(cells.today);
+  const SweepResult b = cells.Run(anticipating);
   ASSERT_EQ(b.points.size(), 16u);
   const Strategy s = Strategy::kAnkleStepping;
   std::printf("ratio tolerated / bound, capture-aware + anticipation at 0.05 s: median %.3f worst %.3f\n",
