@@ -37,7 +37,7 @@ void BindPlanner(py::module_& m) {
       .GS_RO(num_solves).GS_RO(num_replans).GS_RO(num_rejected).GS_RO(num_ground_clamps)
       .GS_RO(max_ground_clamp_depth)
       // push anticipation (LoopOptions.push_anticipation_s): the estimated external acceleration f/m (world, m/s^2)
-      .GS_RO(push_acceleration).GS_RO(push_acceleration_at_solve)
+      .GS_RO(push_acceleration).GS_RO(push_acceleration_at_solve).GS_RO(push_threshold)
       // sensor faults (SensorFaultOptions): bits of this tick / since reset, their names, the CoM actually used
       .GS_RO(faults).GS_RO(faults_seen).GS_RO(com_predicted).GS_RO(prediction_age_s).GS_RO(com_position_used)
       .GS_RO(com_velocity_used)

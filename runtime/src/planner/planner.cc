@@ -195,8 +195,15 @@ void Planner::ObservePush(const PlannerInput& in, bool sample_valid) noexcept {
   // acceleration a held over the tick adds, a sinh(omega dt)/omega. A push lasts: per axis the estimate is the
   // smaller of this tick's and the previous tick's when both have the same sign, else 0, so a one-tick spike (an
   // impact, a velocity step of the estimator) is not taken for a force held for h (a 0.2 m/s step would be
-  // 100 m/s^2); then zero below the detection threshold (rounding, sensor noise). No estimate without a valid
-  // sample or across a tick of no or too long duration
+  // 100 m/s^2); then zero below the detection threshold: push_detection_threshold, or kNoiseSigmas times the
+  // estimate's own noise if larger (sensor noise reads as a random force: white velocity noise of 5 mm/s is
+  // 3.5 m/s^2 per tick, which anticipated made the un-pushed LIP walk fall). The noise is the RMS of the tick-to-
+  // tick change of the estimate / sqrt(2) (a held push does not change it), averaged over kNoiseWindow estimates
+  // after kNoiseBurnIn (no detection before). No estimate without a valid sample or across a tick of no or too
+  // long duration
+  constexpr double kNoiseSigmas = 4.0;
+  constexpr int kNoiseWindow = 250;  // 0.5 s at 500 Hz
+  constexpr int kNoiseBurnIn = 50;   // 0.1 s
   Eigen::Vector2d a = Eigen::Vector2d::Zero();
   const double dt = in.t - push_sample_t_;
   if (options_.planner.push_anticipation_s <= 0.0) {
@@ -204,19 +211,36 @@ void Planner::ObservePush(const PlannerInput& in, bool sample_valid) noexcept {
     return;
   }
   Eigen::Vector2d raw = Eigen::Vector2d::Zero();
-  if (sample_valid && have_push_sample_ && dt > kTimeEpsilon && dt <= options_.planner.max_tick_interval_s &&
-      Finite(in.cop)) {
+  bool raw_valid = sample_valid && have_push_sample_ && dt > kTimeEpsilon &&
+                   dt <= options_.planner.max_tick_interval_s && Finite(in.cop);
+  if (raw_valid) {
     const lip::LipState predicted = Propagate(push_sample_, in.cop, omega_, dt);
     const double gain = omega_ / std::sinh(omega_ * dt);
     raw = gain * (in.com_velocity - Eigen::Vector2d(predicted.x.cdot, predicted.y.cdot));
+    raw_valid = raw.allFinite();
+    if (!raw_valid) raw.setZero();
+  }
+  if (raw_valid && push_raw_prev_valid_) {
+    // the noise of the estimate from its tick-to-tick change
+    push_noise_count_ = std::min(push_noise_count_ + 1, kNoiseWindow);
+    const double alpha = 1.0 / push_noise_count_;
+    const Eigen::Vector2d change = raw - push_raw_prev_;
+    push_noise_var_ += alpha * (0.5 * change.cwiseProduct(change) - push_noise_var_);
+  }
+  for (int i = 0; i < 2; ++i) {
+    out_.push_threshold[i] =
+        std::max(options_.planner.push_detection_threshold, kNoiseSigmas * std::sqrt(push_noise_var_[i]));
+  }
+  if (raw_valid && push_raw_prev_valid_ && push_noise_count_ >= kNoiseBurnIn) {
     for (int i = 0; i < 2; ++i) {
       const double lasting = raw[i] * push_raw_prev_[i] > 0.0
                                  ? std::copysign(std::min(std::abs(raw[i]), std::abs(push_raw_prev_[i])), raw[i])
                                  : 0.0;
-      a[i] = std::abs(lasting) > options_.planner.push_detection_threshold ? lasting : 0.0;
+      a[i] = std::abs(lasting) > out_.push_threshold[i] ? lasting : 0.0;
     }
   }
-  push_raw_prev_ = raw.allFinite() ? raw : Eigen::Vector2d::Zero();
+  push_raw_prev_ = raw;
+  push_raw_prev_valid_ = raw_valid;
   if (sample_valid) {
     push_sample_.x = {in.com_position.x(), in.com_velocity.x()};
     push_sample_.y = {in.com_position.y(), in.com_velocity.y()};
@@ -277,6 +301,9 @@ void Planner::Reset(double t0) noexcept {
   have_push_sample_ = false;
   push_sample_t_ = t0;
   push_raw_prev_.setZero();
+  push_raw_prev_valid_ = false;
+  push_noise_var_.setZero();
+  push_noise_count_ = 0;
   out_.com_position_used = ref.com_position;
   out_.com_velocity_used = ref.com_velocity;
   out_.cop_used = cop_applied_;

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <random>
+#include <tuple>
 #include <vector>
 
 #include "gaitsynth/lip/lip_model.h"
@@ -30,8 +32,11 @@ struct HeldPush {
 
 // The planner from its reference state at t = 0 over `ticks` ticks; the CoP follows its reference, the LIP is
 // propagated exactly over each tick with the CoP and the push held. Allocation-free when out == nullptr.
-void RunWithPush(Planner* planner, long ticks, const HeldPush& push, std::vector<PlannerOutput>* out) {
+void RunWithPush(Planner* planner, long ticks, const HeldPush& push, std::vector<PlannerOutput>* out,
+                 double velocity_noise = 0.0) {
   const double omega = planner->omega();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
   const ReferenceState ref = planner->ReferenceStateAt(0.0);
   Eigen::Vector2d c = ref.com_position, cdot = ref.com_velocity, cop = ref.cop;
   PlannerOutput o;
@@ -40,6 +45,7 @@ void RunWithPush(Planner* planner, long ticks, const HeldPush& push, std::vector
     in.t = k * kTickPeriod;
     in.com_position = c;
     in.com_velocity = cdot;
+    if (velocity_noise > 0.0) in.com_velocity += velocity_noise * Eigen::Vector2d(noise(rng), noise(rng));
     in.cop = cop;
     planner->Tick(in, &o);
     if (out != nullptr) out->push_back(o);
@@ -151,6 +157,31 @@ TEST(PlannerPushAnticipation, AnImpulseIsNotTakenForAHeldForce) {
   impulse.a = Eigen::Vector2d(100.0, 0.0);
   RunWithPush(&planner, 1200, impulse, &out);
   for (const PlannerOutput& o : out) ASSERT_EQ(o.push_acceleration, Eigen::Vector2d::Zero()) << o.t;
+}
+
+// White noise of 5 mm/s on the measured velocity reads as a random force of ~3.5 m/s^2 per tick: the detection
+// threshold rises to 4x the estimate's noise instead (before, anticipating it made the LIP walk fall within 0.8 s),
+// so the walk is the one without anticipation up to the rare detections left.
+TEST(PlannerPushAnticipation, SensorNoiseRaisesTheThresholdInsteadOfReadingAsAPush) {
+  Planner off(PlannerOptions(), SyntheticKmp()), on(Anticipating(0.1), SyntheticKmp());
+  std::vector<PlannerOutput> a, b;
+  RunWithPush(&off, 3500, HeldPush(), &a, 0.005);
+  RunWithPush(&on, 3500, HeldPush(), &b, 0.005);
+  int detected = 0;
+  double threshold = 0.0, deviation = 0.0;
+  for (std::size_t k = 500; k < b.size(); ++k) {
+    detected += b[k].push_acceleration.any() ? 1 : 0;
+    threshold = std::max(threshold, b[k].push_threshold.minCoeff());
+    deviation = std::max(deviation, (b[k].support_foot - a[k].support_foot).cwiseAbs().maxCoeff());
+  }
+  const double min_threshold = b.back().push_threshold.minCoeff();
+  std::printf("threshold %.2f (max %.2f) m/s^2, %d of %zu ticks detected, foothold deviation %.3g m\n",
+              min_threshold, threshold, detected, b.size() - 500, deviation);
+  // measured 17.3: 4 x sqrt(3) 5 mm/s / 2 ms (consecutive estimates share a sample, so their change overstates white
+  // noise by sqrt(3/2): conservative)
+  EXPECT_GT(min_threshold, 10.0);
+  EXPECT_LT(detected, 10);
+  EXPECT_LT(deviation, 0.01);
 }
 
 TEST(PlannerPushAnticipation, TickAllocatesNothingThroughAPush) {

@@ -200,6 +200,8 @@ struct PlannerOutput {
   // this tick (world, m/s^2, per axis zero below push_detection_threshold) and the one the last solve anticipated
   Eigen::Vector2d push_acceleration = Eigen::Vector2d::Zero();
   Eigen::Vector2d push_acceleration_at_solve = Eigen::Vector2d::Zero();
+  // ... and the detection threshold in use per axis (m/s^2): push_detection_threshold or 4x the estimate's noise
+  Eigen::Vector2d push_threshold = Eigen::Vector2d::Zero();
 
   // sensor faults (SensorFaultOptions): this tick's bits, the bits seen since Reset, the CoM actually used
   std::uint32_t faults = 0;
@@ -354,6 +356,9 @@ class Planner {
   double push_sample_t_ = 0.0;
   bool have_push_sample_ = false;
   Eigen::Vector2d push_raw_prev_ = Eigen::Vector2d::Zero();  // the previous tick's estimate before the filter
+  bool push_raw_prev_valid_ = false;
+  Eigen::Vector2d push_noise_var_ = Eigen::Vector2d::Zero();  // variance of the estimate's noise (per axis)
+  int push_noise_count_ = 0;                                  // changes averaged into it (capped)
 
   PlannerOutput out_;
 };
