@@ -69,12 +69,12 @@ struct LoopOptions {
   double max_cop_offset = 1.0;  // m, |p - d_i| per axis
   // Push anticipation (issue 15, beyond the paper; Planner::ObservePush, docs/capture_aware.md): the external
   // acceleration a = f/m is estimated each tick from the CoM velocity's deviation from the LIP prediction (eq. 3)
-  // with the measured CoP (two ticks in a row, the smaller of them); when it changes by more than
-  // push_detection_threshold the QCQP solves at once (else every qcqp_period_s), always from the state that the
+  // with the measured CoP (two ticks in a row, the smaller of them; zero below push_detection_threshold or 4x the
+  // estimate's own noise); when it changes by more than push_detection_threshold the QCQP solves at once (else every qcqp_period_s), always from the state that the
   // force, held for push_anticipation_s more, is equivalent to (lip::HeldForceOffset). 0: off (the paper: the
   // measured state only). Measured choice with the capture mode: 0.1 s (0.2 s over-reacts on the multibody)
   double push_anticipation_s = 0.0;       // s, h
-  double push_detection_threshold = 0.5;  // m/s^2 of |a| per axis (35 N on 69 kg; rounding, sensor noise below)
+  double push_detection_threshold = 0.5;  // m/s^2 of |a| per axis (35 N on 69 kg; rounding, model error below)
 };
 
 // Robot and planner configuration, the in-memory form of proto/gaitsynth/planner_config.proto
