@@ -298,7 +298,8 @@ TEST_F(SimulatorTest, CaptureAwareWalkWithoutPushesStaysOnTheReference) {
   const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
   for (const planner::PlannerOptions& c :
        {CaptureAware(config_, 0.05), CaptureAware(config_, 0.002), Anticipating(CaptureAware(config_, 0.05), 0.1)}) {
-    const double period = c.planner.qcqp_period_s;
+    SCOPED_TRACE("qcqp_period_s " + std::to_string(c.planner.qcqp_period_s) + ", push_anticipation_s " +
+                 std::to_string(c.planner.push_anticipation_s));
     const planner::PlannerOptions o = OptionsForScenario(c, s);
     Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
     const SimResult r = sim.Run(s, 0.0);
