@@ -162,8 +162,13 @@ bool CapturabilityAnalysis::JointlyRecoverableAt(double d_x, double d_w, double 
 
 bool CapturabilityAnalysis::JointlyCapturableAt(double d_x, double d_w, double t_e, int n_steps, double T_lo,
                                                 int samples) const noexcept {
+  return JointlyCapturableAt(Interval{d_x, d_x}, Interval{d_w, d_w}, t_e, n_steps, T_lo, samples);
+}
+
+bool CapturabilityAnalysis::JointlyCapturableAt(const Interval& d_x, const Interval& d_w, double t_e, int n_steps,
+                                                double T_lo, int samples) const noexcept {
   // already capturable in both axes: stop over the stance foot
-  if (CopBox(DcmAxis::kSagittal).Contains(d_x) && CopBox(DcmAxis::kLateral).Contains(d_w)) return true;
+  if (CopBox(DcmAxis::kSagittal).Intersects(d_x) && CopBox(DcmAxis::kLateral).Intersects(d_w)) return true;
   if (n_steps == 0) return false;
   // the next stance must start in the recoverable region (n < 0) or in C_{n-1}, per axis
   const Interval target_x = n_steps < 0 ? Hull(kernel_[0], basin_[0]) : CaptureRegion(DcmAxis::kSagittal, n_steps - 1);
@@ -173,8 +178,8 @@ bool CapturabilityAnalysis::JointlyCapturableAt(double d_x, double d_w, double t
   const int n = std::max(samples, 2);
   for (int k = 0; k < n; ++k) {
     const double dT = lo + (hi - lo) * k / (n - 1);
-    if (Preimage(DcmAxis::kSagittal, target_x, dT, dT).Contains(d_x) &&
-        Preimage(DcmAxis::kLateral, target_w, dT, dT).Contains(d_w)) {
+    if (Preimage(DcmAxis::kSagittal, target_x, dT, dT).Intersects(d_x) &&
+        Preimage(DcmAxis::kLateral, target_w, dT, dT).Intersects(d_w)) {
       return true;
     }
   }
@@ -210,7 +215,11 @@ struct PushGeometry {
   bool right_support = true;
   double t_e_end = 0.0;
   double delta_x = 0.0, delta_w = 0.0;
-  double ref_d_x = 0.0, ref_d_w = 0.0;
+  double ref_d_x = 0.0, ref_d_w = 0.0;  // with the CoP at the edge opposing the push
+  // every offset the reference reaches with some CoP in the box (the edges give the ends: xi(end) is monotone in a
+  // constant CoP, and a varying one stays between them); the opposing edge is the best answer to a large push, but
+  // for a long push it may overshoot the other way, where a CoP nearer the centre does better
+  Interval ref_x, ref_w;
 };
 
 PushGeometry Geometry(const Scenario& scenario, const Push& push, const CapturabilityAnalysis& analysis, double mass,
@@ -246,15 +255,21 @@ PushGeometry Geometry(const Scenario& scenario, const Push& push, const Capturab
   const double E_frozen = std::exp(omega * t_frozen), E = std::exp(omega * (tau - t_frozen));
   g.ref_d_x = p_x + (lip::Dcm(ref.x, omega) * E_frozen - p_x) * E;
   g.ref_d_w = p_w + (w_sign * lip::Dcm(ref.y, omega) * E_frozen - p_w) * E;
+  const double xi_x = lip::Dcm(ref.x, omega) * E_frozen, xi_w = w_sign * lip::Dcm(ref.y, omega) * E_frozen;
+  g.ref_x = {b.p_x_max + (xi_x - b.p_x_max) * E, b.p_x_min + (xi_x - b.p_x_min) * E};
+  g.ref_w = {-b.p_y_min + (xi_w + b.p_y_min) * E, -b.p_y_max + (xi_w + b.p_y_max) * E};
   return g;
 }
 
-// The largest k >= 0 with ref + k delta jointly capturable (bisection; 0 when the reference itself is not).
+Interval Shifted(const Interval& i, double d) { return {i.lo + d, i.hi + d}; }
+
+// The largest k >= 0 with some point of ref + k delta jointly capturable (bisection; 0 when the reference itself
+// is not).
 double JointScale(const CapturabilityAnalysis& analysis, const PushGeometry& g, double k_max, int n_steps,
                   double T_lo) {
   auto ok = [&](double k) {
-    return analysis.JointlyCapturableAt(g.ref_d_x + k * g.delta_x, g.ref_d_w + k * g.delta_w, g.t_e_end, n_steps,
-                                        T_lo);
+    return analysis.JointlyCapturableAt(Shifted(g.ref_x, k * g.delta_x), Shifted(g.ref_w, k * g.delta_w), g.t_e_end,
+                                        n_steps, T_lo);
   };
   if (!ok(0.0)) return 0.0;
   if (ok(k_max)) return k_max;
@@ -266,11 +281,12 @@ double JointScale(const CapturabilityAnalysis& analysis, const PushGeometry& g, 
   return k_lo;
 }
 
-// Per axis: the largest k with ref + k delta inside `lim` on the side the push points to.
-double AxisScale(double ref_d, double delta, const Interval& lim) {
-  if (!lim.Contains(ref_d)) return 0.0;
-  if (delta > 0) return (lim.hi - ref_d) / delta;
-  if (delta < 0) return (lim.lo - ref_d) / delta;
+// Per axis: the largest k with some point of ref + k delta inside `lim` (the end the opposing CoP reaches meets the
+// limit on the side the push points to).
+double AxisScale(const Interval& ref, double delta, const Interval& lim) {
+  if (!lim.Intersects(ref)) return 0.0;
+  if (delta > 0) return (lim.hi - ref.lo) / delta;
+  if (delta < 0) return (lim.lo - ref.hi) / delta;
   return 1e9;
 }
 
@@ -280,8 +296,8 @@ double PushScaleBound(const Scenario& scenario, const Push& push, const Capturab
                       const PushBoundOptions& options) {
   const PushGeometry g = Geometry(scenario, push, analysis, mass, options.cop_frozen_s);
   // the per-axis recoverable limits bound the joint scale from above
-  const double k_max = std::min(AxisScale(g.ref_d_x, g.delta_x, analysis.RecoverableAt(DcmAxis::kSagittal, g.t_e_end)),
-                                AxisScale(g.ref_d_w, g.delta_w, analysis.RecoverableAt(DcmAxis::kLateral, g.t_e_end)));
+  const double k_max = std::min(AxisScale(g.ref_x, g.delta_x, analysis.RecoverableAt(DcmAxis::kSagittal, g.t_e_end)),
+                                AxisScale(g.ref_w, g.delta_w, analysis.RecoverableAt(DcmAxis::kLateral, g.t_e_end)));
   return JointScale(analysis, g, k_max, options.max_steps, options.T_lo);
 }
 
@@ -305,12 +321,14 @@ std::vector<PushAnalysis> AnalyzePushes(const Scenario& scenario, const Capturab
     r.d_w = r.ref_d_w + r.delta_w;
     r.limit_x = analysis.RecoverableAt(DcmAxis::kSagittal, r.t_e_end);
     r.limit_w = analysis.RecoverableAt(DcmAxis::kLateral, r.t_e_end);
-    r.within_x = r.limit_x.Contains(r.d_x);
-    r.within_w = r.limit_w.Contains(r.d_w);
-    r.within_joint = analysis.JointlyRecoverableAt(r.d_x, r.d_w, r.t_e_end);
+    // with the best CoP during the push: some offset it reaches within the limits
+    const Interval end_x = Shifted(g.ref_x, r.delta_x), end_w = Shifted(g.ref_w, r.delta_w);
+    r.within_x = r.limit_x.Intersects(end_x);
+    r.within_w = r.limit_w.Intersects(end_w);
+    r.within_joint = analysis.JointlyCapturableAt(end_x, end_w, r.t_e_end, -1);
     // largest scale per axis: ref + k delta reaches the limit on the side the push points to
-    r.max_scale_x = AxisScale(r.ref_d_x, r.delta_x, r.limit_x);
-    r.max_scale_w = AxisScale(r.ref_d_w, r.delta_w, r.limit_w);
+    r.max_scale_x = AxisScale(g.ref_x, r.delta_x, r.limit_x);
+    r.max_scale_w = AxisScale(g.ref_w, r.delta_w, r.limit_w);
     // joint: bisection on k (the jointly recoverable set is an interval in k along this ray)
     r.max_scale_joint = JointScale(analysis, g, std::min(r.max_scale_x, r.max_scale_w), -1, 0.0);
     // the diagnostic: N-step capture and the CoP frozen during the first 0.05 s

@@ -8,6 +8,7 @@
 
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/lip/lip_model.h"
+#include "gaitsynth/lip/periodic_gait.h"
 #include "gaitsynth/qcqp/capture_region.h"
 #include "gaitsynth/sim/capturability.h"
 #include "gaitsynth/sim/scenario.h"
@@ -332,6 +333,54 @@ TEST(Capturability, PushBoundsRestrictedToNStepsAndAFrozenCopAreOrdered) {
   EXPECT_NE(report.find("captured within N = 1 / 2 / 3 steps"), std::string::npos);
   EXPECT_NE(report.find("CoP at the foot centre for the first 0.05 s"), std::string::npos);
   EXPECT_NE(CapturabilityJson(a, p).find("\"max_scale_cop_frozen\""), std::string::npos);
+}
+
+// A long push (Sec. V.A's impulses spread over 0.3 s): with the CoP at the edge opposing the push for the whole push
+// the un-pushed reference itself leaves the region backwards, which made the bound 0 at scale 0 (and the frozen-CoP
+// variant, a restriction, larger than the free bound). The bound takes the best CoP: checked against a brute force
+// over constant CoPs on a grid of the box, independent of the interval argument, at scales around the bound.
+TEST(Capturability, LongPushBoundTakesTheBestCopNotTheOpposingEdge) {
+  const CapturabilityAnalysis a{CapturabilityBounds{}};
+  Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
+  for (Push& q : s.pushes) {
+    q.force_x /= 3.0;
+    q.force_y /= 3.0;
+    q.duration = 0.3;
+  }
+  const auto p = AnalyzePushes(s, a, 69.0);
+  ASSERT_EQ(p.size(), 2u);
+  const double omega = a.omega();
+  const CapturabilityBounds& b = a.bounds();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const PushAnalysis& q = p[i];
+    EXPECT_GT(q.max_scale_joint, 0.5) << q.label;
+    EXPECT_LE(q.max_scale_cop_frozen, q.max_scale_joint + 1e-12) << q.label;
+    // brute force: some constant CoP of a 41 x 41 grid brings the reference + k delta into the region
+    const Push& push = s.pushes[i];
+    const StepSpec& step = s.Step(q.step_index);
+    const double w_sign = q.right_support ? 1.0 : -1.0;
+    const double tau = push.duration;
+    const lip::LipState ref =
+        lip::PeriodicGaitStateAt(step.s_x, q.right_support ? step.s_y : -step.s_y, step.T, omega, q.t_e_end - tau);
+    const double E = std::exp(omega * tau);
+    auto brute = [&](double k) {
+      for (int ix = 0; ix <= 40; ++ix) {
+        for (int iw = 0; iw <= 40; ++iw) {
+          const double px = b.p_x_min + (b.p_x_max - b.p_x_min) * ix / 40.0;
+          const double pw = -b.p_y_max + (b.p_y_max - b.p_y_min) * iw / 40.0;
+          const double dx = px + (lip::Dcm(ref.x, omega) - px) * E + k * q.delta_x;
+          const double dw = pw + (w_sign * lip::Dcm(ref.y, omega) - pw) * E + k * q.delta_w;
+          if (a.JointlyCapturableAt(dx, dw, q.t_e_end, -1)) return true;
+        }
+      }
+      return false;
+    };
+    EXPECT_TRUE(brute(0.0)) << q.label;
+    EXPECT_TRUE(brute(q.max_scale_joint - 0.01)) << q.label;
+    EXPECT_FALSE(brute(q.max_scale_joint + 0.01)) << q.label;
+  }
+  // measured: 0.995 (forward-left; 0 before) and 0.991 (backward-right)
+  std::printf("0.3 s pushes: bounds %.3f / %.3f\n", p[0].max_scale_joint, p[1].max_scale_joint);
 }
 
 }  // namespace

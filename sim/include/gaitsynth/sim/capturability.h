@@ -58,6 +58,7 @@ struct Interval {
   bool Contains(double v) const noexcept { return v >= lo && v <= hi; }
   bool Contains(double v, double margin) const noexcept { return v >= lo - margin && v <= hi + margin; }
   double width() const noexcept { return hi - lo; }
+  bool Intersects(const Interval& o) const noexcept { return o.lo <= hi && o.hi >= lo; }
 };
 
 enum class DcmAxis { kSagittal, kLateral };
@@ -97,6 +98,9 @@ class CapturabilityAnalysis {
   // next stance must start in C_{n-1} per axis, or both axes are in the CoP box now; n < 0: JointlyRecoverableAt),
   // with the current step lasting until at least T_lo (s since its start; T_min when smaller).
   bool JointlyCapturableAt(double d_x, double d_w, double t_e, int n, double T_lo = 0.0,
+                           int samples = 2001) const noexcept;
+  // ... for a DCM offset that can be anywhere in d_x x d_w (what a controller reaches with the CoP it chooses)
+  bool JointlyCapturableAt(const Interval& d_x, const Interval& d_w, double t_e, int n, double T_lo = 0.0,
                            int samples = 2001) const noexcept;
 
   // Closed forms of the kernel (tests cross-check them against the iteration and a brute-force search).
