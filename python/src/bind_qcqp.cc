@@ -168,7 +168,7 @@ void BindQcqp(py::module_& m) {
 #define GS_RW(field) def_readwrite(#field, &planner::LoopOptions::field)
   loop.GS_RW(qcqp_period_s).GS_RW(switch_time_tolerance_s).GS_RW(max_tick_interval_s).GS_RW(max_com_offset)
       .GS_RW(max_com_speed).GS_RW(max_cop_offset)
-      .GS_RW(push_anticipation_s).GS_RW(push_detection_threshold);
+      .GS_RW(push_anticipation_s).GS_RW(push_detection_threshold).GS_RW(retime_on_capture_loss);
 #undef GS_RW
   DefKeywordInit(loop);
   py::class_<planner::PlannerOptions> planner_options(m, "PlannerOptions",

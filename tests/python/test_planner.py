@@ -88,6 +88,29 @@ class PlannerTest(unittest.TestCase):
         self.assertTrue(first.solved)
         np.testing.assert_array_equal(first.push_acceleration_at_solve, first.push_acceleration)
 
+    def test_late_retiming_lands_an_apex_push_earlier(self):
+        # 380 N toward the swing foot at the 4th step's apex (the Fig. 9 270 deg mid-swing cell, docs/capture_aware.md)
+        options = gs.load_planner_config(CONFIG)
+        options.qcqp.capture_constraint = True
+        options.planner.push_anticipation_s = 0.1
+        options.planner.retime_on_capture_loss = True
+        planner = gs.Planner(options, self.model)
+        outs, _, _ = self.walk(planner, 3.5, push=(0.0, -380.0, 2.45, 0.1))
+        retimed = [o for o in outs if o.swing_retimed]
+        self.assertEqual(len(retimed), 1)
+        self.assertEqual(outs[-1].num_retimes, 1)
+        self.assertEqual(retimed[0].step_index, 3)
+        descending = [o for o in outs if o.swing_descending and o.swing_state == "swinging"]
+        self.assertTrue(all(o.swing_foot_position[2] >= 0.0 for o in descending))
+        # Table V's swing velocity limits hold at every tick of the descent (left support: the right foot)
+        self.assertTrue(all(-0.75 <= o.swing_foot_velocity[0] <= 1.5 for o in descending))
+        self.assertTrue(all(-1.0 <= o.swing_foot_velocity[1] <= 1.0 for o in descending))
+        # without it, no re-timing; and the option needs the capture-aware QCQP
+        options.qcqp.capture_constraint = False
+        with self.assertRaises(gs.Error) as cm:
+            gs.Planner(options, self.model)
+        self.assertIn("retime_on_capture_loss", str(cm.exception))
+
     def test_bad_ticks_are_rejected_and_the_output_held(self):
         planner = gs.Planner(self.options, self.model)
         ref = planner.reference_state_at(0.0)

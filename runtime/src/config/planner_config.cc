@@ -247,6 +247,7 @@ planner::PlannerOptions Convert(const proto::PlannerConfig& p, const std::string
   GAITSYNTH_TAKE(l, max_cop_offset, o.planner.max_cop_offset);
   GAITSYNTH_TAKE(l, push_anticipation_s, o.planner.push_anticipation_s);
   GAITSYNTH_TAKE(l, push_detection_threshold, o.planner.push_detection_threshold);
+  GAITSYNTH_TAKE(l, retime_on_capture_loss, o.planner.retime_on_capture_loss);
 
   std::string error;
   if (!o.Validate(&error)) throw Error(where(FieldPathOf(error)) + error);

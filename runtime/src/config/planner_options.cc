@@ -109,6 +109,9 @@ bool PlannerOptions::Validate(std::string* error) const {
     // a force assumed to last beyond the slowest step is no longer a push: 1 s is 3.3 LIP time constants
     c.Require(planner.push_anticipation_s <= 1.0, "planner.push_anticipation_s", planner.push_anticipation_s,
               "<= 1 s");
+    // the trigger is the capture-aware QCQP's violation
+    c.Require(!planner.retime_on_capture_loss || qcqp.capture_constraint, "planner.retime_on_capture_loss", 1.0,
+              "needs qcqp.capture_constraint = true");
     c.Require(planner.switch_time_tolerance_s < planner.qcqp_period_s, "planner.switch_time_tolerance_s",
               planner.switch_time_tolerance_s, "< planner.qcqp_period_s (" + Num(planner.qcqp_period_s) + ")");
   }

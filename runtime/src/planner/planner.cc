@@ -286,6 +286,7 @@ void Planner::Reset(double t0) noexcept {
   swing_p_W_ << d_prev_, 0.0;
   swing_v_W_.setZero();
   committed_ = false;
+  descending_ = false;
   out_ = PlannerOutput();
   out_.swing_status = KmpStatus::kOk;
   FillOutput(t0, 0.0);
@@ -508,6 +509,7 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
     out_.step_switched = false;
     out_.swing_replanned = false;
     out_.swing_ground_clamped = false;
+    out_.swing_retimed = false;
     ++out_.num_rejected;
     *output = out_;
     return;
@@ -519,6 +521,7 @@ void Planner::Tick(const PlannerInput& raw, PlannerOutput* output) noexcept {
   out_.step_switched = false;
   out_.swing_replanned = false;
   out_.swing_ground_clamped = false;
+  out_.swing_retimed = false;
   t_last_ = in.t;
   ObservePush(in, !faults_.enabled || !out_.com_predicted);
 
@@ -574,6 +577,7 @@ void Planner::SwitchStep(double t) noexcept {
   swing_p_W_ << d_prev_, 0.0;
   swing_v_W_.setZero();
   committed_ = false;
+  descending_ = false;
 }
 
 bool Planner::PastApex(double t_e) const noexcept {
@@ -584,7 +588,7 @@ double Planner::EarliestStepEnd(double t_e) const noexcept {
   // touchdown at (1 + f)/2 T: past the apex the kept touchdown, before it the rest of the swing (1 - s) at the
   // phase rate of the fastest swing, f T_min (Table V)
   const double f = options_.swing.single_support_fraction;
-  if (PastApex(t_e)) return touchdown_;
+  if (descending_ || PastApex(t_e)) return touchdown_;
   const double s_now = swing_valid_ ? std::clamp(swing_.Phase(t_e - lift_off_), 0.0, 1.0) : 0.0;
   const double earliest_touchdown =
       std::max(t_e + (1.0 - s_now) * f * options_.qcqp.T_min,
@@ -610,6 +614,113 @@ void Planner::Commit(double t_e) noexcept {
 Eigen::Vector2d Planner::Landing() const noexcept {
   if (swing_started_) return planned_landing_;
   return d_ + Eigen::Vector2d(solution_.s_x, solution_.s_y);
+}
+
+void Planner::SetLandingBox(double t_rem, qcqp::QcqpState* s) const noexcept {
+  // Deviation (item 1 of the swing fix): once the foot swings, the landing may move only by what the swing
+  // can absorb in its REMAINING SWING time t_rem (touchdown at 0.9 T, not T): a smooth correction with
+  // peak velocity (Table V) v needs |change| <= v t_rem / correction_peak_factor; none once committed.
+  // This box replaces the QCQP's swing-velocity limits (which see the remaining STEP time dT and the foot,
+  // not where it is sent), so the swing foot is reported at its planned landing.
+  const qcqp::QcqpOptions& q = options_.qcqp;
+  const double k = t_rem / safety_.correction_peak_factor;
+  // minimum-jerk correction d in time t peaks at 5.77 d / t^2 (10 sqrt(3) / 3)
+  const double a = safety_.max_correction_acceleration * t_rem * t_rem / 5.7735;
+  const bool left = s->support_leg == SupportLeg::kLeft;
+  const double vy_min = left ? q.sdot_y_min : -q.sdot_y_max, vy_max = left ? q.sdot_y_max : -q.sdot_y_min;
+  const Eigen::Vector2d s_planned = planned_landing_ - d_;
+  s->step_box = true;
+  s->s_x_lo = s_planned.x() + std::max(q.sdot_x_min * k, -a);
+  s->s_x_hi = s_planned.x() + std::min(q.sdot_x_max * k, a);
+  s->s_y_lo = s_planned.y() + std::max(vy_min * k, -a);
+  s->s_y_hi = s_planned.y() + std::min(vy_max * k, a);
+  s->swing_x = s_planned.x();
+  s->swing_y = s_planned.y();
+}
+
+void Planner::RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept {
+  const double violation = out_.qcqp_summary.capture_violation;
+  if (!options_.planner.retime_on_capture_loss || !options_.qcqp.capture_constraint || descending_ || committed_ ||
+      !PastApex(t_e) || !(violation > safety_.retime_min_improvement)) {
+    return;
+  }
+  // the foot's state now on the KMP (the commanded one is a tick old), its acceleration by a 1 ms difference
+  Eigen::Vector3d p0 = swing_p_W_, v0 = swing_v_W_, a0 = Eigen::Vector3d::Zero(), p_K, v_K, p_b, v_b;
+  constexpr double kDifference = 1e-3;  // s
+  if (swing_valid_ && swing_.Evaluate(t_e - lift_off_, &p_K, &v_K) == KmpStatus::kOk &&
+      swing_.Evaluate(t_e - lift_off_ - kDifference, &p_b, &v_b) == KmpStatus::kOk) {
+    p0 = FromKmp(p_K), v0 = VelocityFromKmp(v_K);
+    a0 = (v0 - VelocityFromKmp(v_b)) / kDifference;
+  }
+  if (safety_.ground_clamp && p0.z() < 0.0) {
+    // continue from the commanded (clamped) state, as a re-adaptation does
+    p0.z() = 0.0;
+    v0.z() = std::max(v0.z(), 0.0);
+    a0.z() = 0.0;
+  }
+  // the earliest touchdown of a descent from there
+  const double t_rem = touchdown_ - t_e;
+  const double tau_min = EarliestDescent(p0.z(), v0.z(), a0.z(), safety_.retime_max_acceleration,
+                                         options_.swing.min_swing_remaining_s, t_rem);
+  if (!(tau_min < t_rem - kTimeEpsilon)) return;
+  const qcqp::QcqpOptions& o = options_.qcqp;
+  const bool left = s.support_leg == SupportLeg::kLeft;
+  const Eigen::Vector2d v_lo(o.sdot_x_min, left ? o.sdot_y_min : -o.sdot_y_max);
+  const Eigen::Vector2d v_hi(o.sdot_x_max, left ? o.sdot_y_max : -o.sdot_y_min);
+  // the QCQP once per candidate touchdown t_e + tau between the earliest and the kept one (a later touchdown reaches
+  // farther): the step may end from that touchdown on, the landing within what that descent can reach; the best
+  // by capture violation, then cost
+  qcqp::QcqpSolution best_x;
+  qcqp::QcqpSummary best_m;
+  double best_tau = NAN;
+  const int n = std::max(safety_.retime_candidates, 1);
+  for (int k = 0; k < n; ++k) {
+    const double tau = tau_min + (t_rem - tau_min) * k / n;
+    Eigen::Vector2d reach_lo, reach_hi;
+    if (!ReachableLandings(p0, v0, a0, tau, v_lo, v_hi, safety_.retime_max_acceleration, &reach_lo, &reach_hi)) {
+      continue;
+    }
+    qcqp::QcqpState c = s;
+    c.step_box = true;
+    c.s_x_lo = reach_lo.x() - d_.x(), c.s_x_hi = reach_hi.x() - d_.x();
+    c.s_y_lo = reach_lo.y() - d_.y(), c.s_y_hi = reach_hi.y() - d_.y();
+    c.T_lo = t_e + tau;
+    qcqp::QcqpSolution x;
+    qcqp::QcqpSummary m;
+    solver_.Solve(c, &x, &m);
+    if (!Usable(x) || !m.usable) continue;
+    const bool better = std::isnan(best_tau) || m.capture_violation < best_m.capture_violation - 1e-9 ||
+                        (m.capture_violation <= best_m.capture_violation + 1e-9 && m.cost < best_m.cost);
+    if (better) best_x = x, best_m = m, best_tau = tau;
+  }
+  bool take = !std::isnan(best_tau) && best_m.capture_violation < violation - safety_.retime_min_improvement;
+  QuinticDescent q;
+  if (take) {
+    // the descent to that landing at rest stays within the limits (exact extremes of the quintic)
+    const Eigen::Vector3d landing(d_.x() + best_x.s_x, d_.y() + best_x.s_y, 0.0);
+    q = QuinticDescent::Make(p0, v0, a0, landing, best_tau);
+    const QuinticDescent::Extremes e = q.ComputeExtremes();
+    take = e.min_z >= -1e-9 && e.max_abs_acceleration.maxCoeff() <= safety_.retime_max_acceleration &&
+           e.max_velocity.x() <= v_hi.x() && e.min_velocity.x() >= v_lo.x() && e.max_velocity.y() <= v_hi.y() &&
+           e.min_velocity.y() >= v_lo.y();
+  }
+  // the solver's warm start: the solution in use
+  if (!take) {
+    solver_.SetWarmStart(solution_, s.support_leg, t_e);
+    return;
+  }
+  solver_.SetWarmStart(best_x, s.support_leg, t_e);
+  solution_ = best_x;
+  out_.qcqp_summary = best_m;
+  descending_ = true;
+  descent_ = q;
+  descent_start_ = t_e;
+  touchdown_ = t_e + best_tau;
+  planned_landing_ = Eigen::Vector2d(d_.x() + best_x.s_x, d_.y() + best_x.s_y);
+  planned_T_ = best_x.T;
+  committed_ = true;  // landing and touchdown fixed: later solves adapt the CoP and T (>= the touchdown) only
+  out_.swing_retimed = true;
+  ++out_.num_retimes;
 }
 
 void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
@@ -646,28 +757,7 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
   // the plan's own step, whose DCM the coupling term tracks (qcqp_problem.h)
   s.s_x_nom = plan_.Step(step_).s_x;
   s.s_y_nom = plan_.SignedWidth(step_);
-  if (swing_started_ && safety_.commit_landing) {
-    // Deviation (item 1 of the swing fix): once the foot swings, the landing may move only by what the swing
-    // can absorb in its REMAINING SWING time t_rem (touchdown at 0.9 T, not T): a smooth correction with
-    // peak velocity (Table V) v needs |change| <= v t_rem / correction_peak_factor; none once committed.
-    // This box replaces the QCQP's swing-velocity limits (which see the remaining STEP time dT and the foot,
-    // not where it is sent), so the swing foot is reported at its planned landing.
-    const qcqp::QcqpOptions& q = options_.qcqp;
-    const double t_rem = committed_ ? 0.0 : std::max(touchdown_ - t_e, 0.0);
-    const double k = t_rem / safety_.correction_peak_factor;
-    // minimum-jerk correction d in time t peaks at 5.77 d / t^2 (10 sqrt(3) / 3)
-    const double a = safety_.max_correction_acceleration * t_rem * t_rem / 5.7735;
-    const bool left = s.support_leg == SupportLeg::kLeft;
-    const double vy_min = left ? q.sdot_y_min : -q.sdot_y_max, vy_max = left ? q.sdot_y_max : -q.sdot_y_min;
-    const Eigen::Vector2d s_planned = planned_landing_ - d_;
-    s.step_box = true;
-    s.s_x_lo = s_planned.x() + std::max(q.sdot_x_min * k, -a);
-    s.s_x_hi = s_planned.x() + std::min(q.sdot_x_max * k, a);
-    s.s_y_lo = s_planned.y() + std::max(vy_min * k, -a);
-    s.s_y_hi = s_planned.y() + std::min(vy_max * k, a);
-    s.swing_x = s_planned.x();
-    s.swing_y = s_planned.y();
-  }
+  if (swing_started_ && safety_.commit_landing) SetLandingBox(committed_ ? 0.0 : std::max(touchdown_ - t_e, 0.0), &s);
   if (swing_started_ && safety_.bound_touchdown) s.T_lo = EarliestStepEnd(t_e);
   // any status of the solver is acceptable; an unusable solution (non-finite, T <= 0) keeps the previous one,
   // and with it the previous summary (qcqp_summary describes the solution in use) and, as the warm start, the
@@ -689,6 +779,7 @@ void Planner::Solve(const PlannerInput& in, double t_e) noexcept {
     out_.solved = false;
     return;
   }
+  RetimeOnCaptureLoss(s, t_e);
   state_at_solve_.x = {in.com_position.x() - d_.x(), in.com_velocity.x()};
   state_at_solve_.y = {in.com_position.y() - d_.y(), in.com_velocity.y()};
   out_.push_acceleration_at_solve = a_ext;
@@ -820,6 +911,14 @@ void Planner::UpdateSwing(double t_e) noexcept {
   }
   out_.swing_state = SwingState::kSwinging;
   const double t_sw = t_e - lift_off_;
+  if (descending_) {
+    // the re-timed descent (RetimeOnCaptureLoss)
+    Eigen::Vector3d a;
+    descent_.Evaluate(t_e - descent_start_, &swing_p_W_, &swing_v_W_, &a);
+    out_.swing_phase = std::clamp(t_sw / std::max(touchdown_ - lift_off_, 1e-3), 0.0, 1.0);
+    ClampToGround();
+    return;
+  }
   Eigen::Vector3d p_K, v_K;
   const KmpStatus st = swing_valid_ ? swing_.Evaluate(t_sw, &p_K, &v_K) : KmpStatus::kInvalidDuration;
   if ((st == KmpStatus::kOk || st == KmpStatus::kPhaseClamped) && p_K.allFinite() && v_K.allFinite()) {
@@ -886,6 +985,7 @@ void Planner::FillOutput(double t, double t_e) noexcept {
   out_.support_foot = d_;
   out_.next_footstep = Landing();
   out_.swing_committed = committed_;
+  out_.swing_descending = descending_;
   out_.next_footstep_reference = plan_.Footstep(step_ + 1);
   out_.swing_foot_position = swing_p_W_;
   out_.swing_foot_velocity = swing_v_W_;

@@ -5,6 +5,7 @@
 #include <functional>
 #include <cmath>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,41 @@ class ClosedLoop {
   long k_ = 0;
   Eigen::Vector2d c_, cdot_, cop_;
 };
+
+// A push: the external acceleration a (world, m/s^2) over ticks [first, last] (the interval after each tick).
+struct HeldPush {
+  long first = -1, last = -1;
+  Eigen::Vector2d a = Eigen::Vector2d::Zero();
+};
+
+// The planner from its reference state at t = 0 over `ticks` ticks; the CoP follows its reference, the LIP is
+// propagated exactly over each tick with the CoP and the push held. Allocation-free when out == nullptr.
+inline void RunWithPush(planner::Planner* planner, long ticks, const HeldPush& push,
+                        std::vector<planner::PlannerOutput>* out, double velocity_noise = 0.0) {
+  const double omega = planner->omega();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const planner::ReferenceState ref = planner->ReferenceStateAt(0.0);
+  Eigen::Vector2d c = ref.com_position, cdot = ref.com_velocity, cop = ref.cop;
+  planner::PlannerOutput o;
+  for (long k = 0; k < ticks; ++k) {
+    planner::PlannerInput in;
+    in.t = k * kTickPeriod;
+    in.com_position = c;
+    in.com_velocity = cdot;
+    if (velocity_noise > 0.0) in.com_velocity += velocity_noise * Eigen::Vector2d(noise(rng), noise(rng));
+    in.cop = cop;
+    planner->Tick(in, &o);
+    if (out != nullptr) out->push_back(o);
+    cop = o.cop_reference;
+    const Eigen::Vector2d a = k >= push.first && k <= push.last ? push.a : Eigen::Vector2d::Zero();
+    for (int i = 0; i < 2; ++i) {
+      const lip::LipAxisState s = lip::PropagateAxisWithForce({c[i], cdot[i]}, cop[i], a[i], omega, kTickPeriod);
+      c[i] = s.c;
+      cdot[i] = s.cdot;
+    }
+  }
+}
 
 // One tick of a FaultLoop: what the planner was given, what it returned, the true state at the tick.
 struct FaultRecord {

@@ -370,5 +370,22 @@ TEST_F(SimulatorTest, CaptureAwareWithPushAnticipationMeetsTheSec5aTargetAtSecVP
   EXPECT_LT(k_every, 0.740);
 }
 
+// The late re-timing of the swing (planner.retime_on_capture_loss) on top: the Sec. V.A target still holds (measured
+// 0.7109 against 0.7070 without), with the step directions of Sec. V.A
+TEST_F(SimulatorTest, LateRetimingKeepsTheSec5aTarget) {
+  const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
+  planner::PlannerOptions c = Anticipating(CaptureAware(config_, 0.05), 0.1);
+  c.planner.retime_on_capture_loss = true;
+  const planner::PlannerOptions o = OptionsForScenario(c, s);
+  Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
+  const double k = sim.MaxPushScale(s, 0.005);
+  std::printf("Sec. V.A largest recoverable scale, + late re-timing: %.4f\n", k);
+  EXPECT_GE(k, 0.70);
+  EXPECT_LT(k, 0.740);
+  const SimResult r = sim.Run(s, k);
+  EXPECT_TRUE(r.recovered) << r.recovery_note;
+  ExpectSec5aStepDirections(r);
+}
+
 }  // namespace
 }  // namespace gaitsynth::sim

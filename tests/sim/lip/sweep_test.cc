@@ -175,7 +175,7 @@ TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
 
 // The same cells with the planner's push anticipation at Sec. V's 0.05 s (planner.push_anticipation_s = 0.1 s) and
 // the capture mode: the median target (>= 0.95) is met; the worst cells stay the mid-swing onsets that the kept
-// touchdown of issue 12 limits (docs/capture_aware.md), below the 0.85 target.
+// touchdown of issue 12 limits (docs/capture_aware.md), below the 0.85 target (the late re-timing below lifts them).
 TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
   const Fig9Cells cells;
   const SweepOptions& o = cells.o;
@@ -193,6 +193,39 @@ TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
   for (std::size_t k = 0; k < b.points.size(); ++k) {
     EXPECT_LE(b.points[k].max_force_N, b.points[k].bound_N + o.force_tolerance) << k;  // no controller beats it
     EXPECT_GE(b.points[k].max_force_N, a.points[k].max_force_N - o.force_tolerance) << k;
+  }
+}
+
+// ... and with the late re-timing of the swing (planner.retime_on_capture_loss): the apex cells that the kept
+// touchdown limited rise (270 deg 0.595 -> 0.988, 315 deg 0.595 -> 0.916, 180/225 deg 0.86/0.84 -> 0.96, 0 deg
+// 0.710 -> 0.787), no cell falls; the worst cell is now the forward push at the apex (0 deg, 0.787), where the
+// descent within Table V's 1.5 m/s reaches 0.17 m where the bound's controller lands at 0.2 m (docs/capture_aware.md)
+TEST(Sweep, LateRetimingRaisesTheApexCellsTheKeptTouchdownLimited) {
+  const Fig9Cells cells;
+  const SweepOptions& o = cells.o;
+  planner::PlannerOptions anticipating = cells.today;
+  anticipating.qcqp.capture_constraint = true;
+  anticipating.planner.push_anticipation_s = 0.1;
+  planner::PlannerOptions retiming = anticipating;
+  retiming.planner.retime_on_capture_loss = true;
+  const SweepResult a = cells.Run(anticipating);
+  const SweepResult b = cells.Run(retiming);
+  ASSERT_EQ(b.points.size(), 16u);
+  const Strategy s = Strategy::kAnkleStepping;
+  std::printf("ratio tolerated / bound, + late re-timing: median %.3f worst %.3f (without: %.3f / %.3f)\n",
+              b.MedianRatio(s), b.WorstRatio(s), a.MedianRatio(s), a.WorstRatio(s));
+  EXPECT_GE(b.MedianRatio(s), 0.95);
+  // measured 0.787 (0 deg at the apex), from 0.595
+  EXPECT_NEAR(b.WorstRatio(s), 0.787, 0.015);
+  EXPECT_GT(b.WorstRatio(s), a.WorstRatio(s) + 0.15);
+  for (std::size_t k = 0; k < b.points.size(); ++k) {
+    EXPECT_LE(b.points[k].max_force_N, b.points[k].bound_N + o.force_tolerance) << k;
+    EXPECT_GE(b.points[k].max_force_N, a.points[k].max_force_N - o.force_tolerance) << k;
+  }
+  // the apex cells (phase 1 of 2) the kept touchdown limited: 180, 225, 270, 315 deg (points direction * 2 + 1)
+  for (int d : {4, 5, 6, 7}) {
+    EXPECT_GE(b.points[2 * d + 1].ratio(), 0.9) << b.points[2 * d + 1].angle_deg;
+    EXPECT_LT(a.points[2 * d + 1].ratio(), 0.87) << a.points[2 * d + 1].angle_deg;
   }
 }
 

@@ -75,6 +75,10 @@ struct LoopOptions {
   // measured state only). Measured choice with the capture mode: 0.1 s (0.2 s over-reacts on the multibody)
   double push_anticipation_s = 0.0;       // s, h
   double push_detection_threshold = 0.5;  // m/s^2 of |a| per axis (35 N on 69 kg; rounding, model error below)
+  // Late re-timing (issue 15, beyond the paper; needs qcqp.capture_constraint; planner.h SwingSafetyOptions has its
+  // limits): past the swing's apex, when the kept touchdown leaves the touchdown DCM outside the next foot's capture
+  // region, the swing may land earlier along a quintic descent within the foot's speed and acceleration limits
+  bool retime_on_capture_loss = false;
 };
 
 // Robot and planner configuration, the in-memory form of proto/gaitsynth/planner_config.proto

@@ -10,6 +10,7 @@
 #include "gaitsynth/config/planner_options.h"
 #include "gaitsynth/kmp/kmp.h"
 #include "gaitsynth/kmp/swing_trajectory.h"
+#include "gaitsynth/planner/descent.h"
 #include "gaitsynth/planner/footstep_plan.h"
 #include "gaitsynth/qcqp/qcqp_solver.h"
 #include "gaitsynth/qcqp/qcqp_types.h"
@@ -162,6 +163,23 @@ struct SwingSafetyOptions {
   // acceleration 34.7 vs 40.8 m/s^2, Sec. V.A at its largest scale, subject 08)
   // last resort: the commanded swing foot is kept at z >= 0 (downward velocity zeroed), counted below
   bool ground_clamp = true;
+  // Late re-timing (issue 15, beyond the paper; switched on by planner.retime_on_capture_loss of the config, which
+  // needs qcqp.capture_constraint; these are its limits; docs/capture_aware.md). Past the apex, when the QCQP finds
+  // the touchdown DCM outside the next foot's capture region with the kept touchdown (capture_violation >
+  // retime_min_improvement: under the bounds a fall is certain), it is solved once per candidate touchdown, from the
+  // earliest one a descent from the foot's state on the KMP allows (EarliestDescent: z >= 0, |z''| <=
+  // retime_max_acceleration) to the kept one, each with the landing box that descent can reach (ReachableLandings:
+  // |p''| <= retime_max_acceleration and the velocity within Table V's swing velocity limits, qcqp sdot_*, at every
+  // instant, not only on average). If the best (least violation, then cost) lowers the violation by more than
+  // retime_min_improvement and its descent stays within those limits (exact extremes), the swing leaves the KMP for
+  // that quintic to the landing at rest (descent.h), landing and touchdown committed; later solves adapt the CoP and
+  // T >= the touchdown. At most retime_candidates extra solves in that tick, none once the swing descends.
+  // m/s^2 per axis: issue 12's swings peak at <= 40 m/s^2 (the nominal one at ~15)
+  double retime_max_acceleration = 30.0;
+  double retime_min_improvement = 0.03;  // m of capture violation
+  // candidate touchdowns, evenly from the earliest descent's to (not including) the kept one: a later one reaches
+  // farther (measured on Fig. 9: 4 / 8 / 16 give the same median and worst cell, 8 the best 180/225 deg mid-swing)
+  int retime_candidates = 8;
 };
 
 struct PlannerOutput {
@@ -172,6 +190,8 @@ struct PlannerOutput {
   bool swing_replanned = false;  // the KMP swing was re-adapted (or started) this tick
   bool swing_committed = false;  // the landing point and touchdown are committed (SwingSafetyOptions)
   bool swing_ground_clamped = false;  // the commanded swing foot was lifted to z = 0 this tick
+  bool swing_retimed = false;  // this tick's solve re-timed the swing (SwingSafetyOptions::retime_on_capture_loss)
+  bool swing_descending = false;  // the swing follows the re-timed descent (descent.h), not the KMP
 
   double t = 0.0;           // time of the tick that produced these references
   int step_index = 0;       // 0-based; the paper's k-th step is step_index k - 1
@@ -218,6 +238,7 @@ struct PlannerOutput {
   int num_rejected = 0;
   int num_discarded_solves = 0;     // QCQP results that were unusable (non-finite, T <= 0): the previous kept
   int num_ground_clamps = 0;        // ticks with swing_ground_clamped (should stay ~0)
+  int num_retimes = 0;              // swings re-timed (SwingSafetyOptions::retime_on_capture_loss)
   double max_ground_clamp_depth = 0.0;  // m, the deepest commanded z that was lifted to 0
   std::array<int, kNumSensorFaults> fault_ticks{};  // ticks with bit i of `faults` set
   int num_faulted_ticks = 0;        // ticks with any fault
@@ -296,6 +317,10 @@ class Planner {
   // the earliest end of the step the swing allows at t_e (SwingSafetyOptions::bound_touchdown), 0 if none
   double EarliestStepEnd(double t_e) const noexcept;
   bool PastApex(double t_e) const noexcept;  // the swing foot is past the via-point's phase
+  // SwingSafetyOptions::retime_on_capture_loss after a usable solve of `s` at t_e
+  void RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept;
+  // the landing box of the QCQP state once the foot swings, for t_rem of swing left (SwingSafetyOptions)
+  void SetLandingBox(double t_rem, qcqp::QcqpState* s) const noexcept;
   Eigen::Vector2d Landing() const noexcept;  // where the swing foot lands: the committed/adapted point once it swings
 
   std::unique_ptr<Kmp> owned_kmp_;
@@ -333,6 +358,9 @@ class Planner {
   bool committed_ = false;  // landing point and touchdown committed (SwingSafetyOptions::commit_phase)
   double blend_start_ = 0.0;  // t_e of the commit
   Eigen::Vector3d landing_correction_ = Eigen::Vector3d::Zero();  // world, blended in after the commit
+  bool descending_ = false;   // the swing follows descent_ from t_e = descent_start_ (retime_on_capture_loss)
+  QuinticDescent descent_;
+  double descent_start_ = 0.0;
 
   // sensor faults (SensorFaultOptions, FilterInput): the CoM estimate used at t_last_ (world), the CoP applied
   // since (the last reference), the last finite sample and the LIP prediction from its first repetition

@@ -1,0 +1,170 @@
+#include "gaitsynth/planner/descent.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gaitsynth::planner {
+namespace {
+
+// value of sum_k c[k] t^k, k < n (Horner)
+double Poly(const double* c, int n, double t) noexcept {
+  double v = 0.0;
+  for (int k = n - 1; k >= 0; --k) v = v * t + c[k];
+  return v;
+}
+
+// The root of the polynomial c (n coefficients) in [a, b], where it changes sign (bisection to 1e-14 s).
+double Bisect(const double* c, int n, double a, double b) noexcept {
+  const bool neg_a = Poly(c, n, a) < 0.0;
+  for (int it = 0; it < 100 && b - a > 1e-14; ++it) {
+    const double m = 0.5 * (a + b);
+    ((Poly(c, n, m) < 0.0) == neg_a ? a : b) = m;
+  }
+  return 0.5 * (a + b);
+}
+
+// The points in (a, b) where the polynomial c (n <= 6 coefficients) changes sign, increasing; returns how many.
+// Exact isolation: the sign changes of the derivative (recursively) split (a, b) into pieces on which c is
+// monotone, so each piece holds at most one, found by bisection where its ends differ in sign.
+int SignChanges(const double* c, int n, double a, double b, double* roots) noexcept {
+  if (n <= 1) return 0;
+  double d[5];
+  for (int k = 1; k < n; ++k) d[k - 1] = k * c[k];
+  double ends[7];
+  int m = 0;
+  ends[m++] = a;
+  m += SignChanges(d, n - 1, a, b, ends + m);
+  ends[m++] = b;
+  int count = 0;
+  for (int j = 0; j + 1 < m; ++j) {
+    const double fl = Poly(c, n, ends[j]), fr = Poly(c, n, ends[j + 1]);
+    if ((fl < 0.0) != (fr < 0.0) && fl != 0.0 && fr != 0.0) roots[count++] = Bisect(c, n, ends[j], ends[j + 1]);
+  }
+  return count;
+}
+
+// The range of the polynomial p (n <= 6 coefficients) over [0, T]: its values at the ends and at the sign changes
+// of its derivative (its local extrema)
+void PolyRange(const double* p, int n, double T, double* lo, double* hi) noexcept {
+  double d[5] = {0, 0, 0, 0, 0};
+  for (int k = 1; k < n; ++k) d[k - 1] = k * p[k];
+  double ext[6];
+  const int m = SignChanges(d, n - 1, 0.0, T, ext);
+  *lo = std::min(Poly(p, n, 0.0), Poly(p, n, T));
+  *hi = std::max(Poly(p, n, 0.0), Poly(p, n, T));
+  for (int j = 0; j < m; ++j) {
+    const double v = Poly(p, n, ext[j]);
+    *lo = std::min(*lo, v), *hi = std::max(*hi, v);
+  }
+}
+
+// One axis of QuinticDescent::ComputeExtremes: the largest |p''| over [0, T]; the range [v_lo, v_hi] of p' if v_lo
+// is given; the lowest p if min_p is given.
+void AxisExtremes(const double* p, double T, double* max_a, double* v_lo, double* v_hi, double* min_p) noexcept {
+  const double v[5] = {p[1], 2.0 * p[2], 3.0 * p[3], 4.0 * p[4], 5.0 * p[5]};
+  const double a[4] = {v[1], 2.0 * v[2], 3.0 * v[3], 4.0 * v[4]};
+  double lo, hi;
+  PolyRange(a, 4, T, &lo, &hi);
+  *max_a = std::max(std::fabs(lo), std::fabs(hi));
+  if (v_lo != nullptr) PolyRange(v, 5, T, v_lo, v_hi);
+  if (min_p != nullptr) PolyRange(p, 6, T, min_p, &hi);
+}
+
+}  // namespace
+
+QuinticDescent QuinticDescent::Make(const Eigen::Vector3d& p0, const Eigen::Vector3d& v0, const Eigen::Vector3d& a0,
+                                    const Eigen::Vector3d& p1, double duration) noexcept {
+  QuinticDescent q;
+  if (!(duration > 0.0)) {
+    q.c[0] = p1;
+    for (int k = 1; k < 6; ++k) q.c[k].setZero();
+    return q;
+  }
+  const double T = duration, T2 = T * T, T3 = T2 * T;
+  q.duration = T;
+  // the quintic with p(0) = p0, p'(0) = v0, p''(0) = a0, p(T) = p1, p'(T) = p''(T) = 0
+  const Eigen::Vector3d D = p1 - p0;
+  q.c[0] = p0;
+  q.c[1] = v0;
+  q.c[2] = 0.5 * a0;
+  q.c[3] = (20.0 * D - 12.0 * T * v0 - 3.0 * T2 * a0) / (2.0 * T3);
+  q.c[4] = (-30.0 * D + 16.0 * T * v0 + 3.0 * T2 * a0) / (2.0 * T3 * T);
+  q.c[5] = (12.0 * D - 6.0 * T * v0 - T2 * a0) / (2.0 * T3 * T2);
+  return q;
+}
+
+void QuinticDescent::Evaluate(double t, Eigen::Vector3d* p, Eigen::Vector3d* v, Eigen::Vector3d* a) const noexcept {
+  t = std::clamp(t, 0.0, duration);
+  *p = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+  *v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
+  *a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+}
+
+QuinticDescent::Extremes QuinticDescent::ComputeExtremes() const noexcept {
+  Extremes e;
+  e.min_z = c[0].z();
+  if (!(duration > 0.0)) return e;
+  for (int i = 0; i < 3; ++i) {
+    const double p[6] = {c[0][i], c[1][i], c[2][i], c[3][i], c[4][i], c[5][i]};
+    AxisExtremes(p, duration, &e.max_abs_acceleration[i], &e.min_velocity[i], &e.max_velocity[i],
+                 i == 2 ? &e.min_z : nullptr);
+  }
+  return e;
+}
+
+bool ReachableLandings(const Eigen::Vector3d& p0, const Eigen::Vector3d& v0, const Eigen::Vector3d& a0,
+                       double duration, const Eigen::Vector2d& v_lo, const Eigen::Vector2d& v_hi, double a_max,
+                       Eigen::Vector2d* lo, Eigen::Vector2d* hi) noexcept {
+  if (!(duration > 0.0)) return false;
+  const double T = duration;
+  // the descent to p1 = p0 (D = 0); each instant's velocity and acceleration are affine in D = p1 - p0
+  const QuinticDescent q0 = QuinticDescent::Make(p0, v0, a0, p0, T);
+  constexpr int kInstants = 64;
+  for (int i = 0; i < 2; ++i) {
+    double d_lo = -INFINITY, d_hi = INFINITY;
+    // |value + D slope| <= bound, or value + D slope in [b_lo, b_hi]
+    auto within = [&](double value, double slope, double b_lo, double b_hi) {
+      if (slope > 1e-12) {
+        d_lo = std::max(d_lo, (b_lo - value) / slope), d_hi = std::min(d_hi, (b_hi - value) / slope);
+      } else if (slope < -1e-12) {
+        d_lo = std::max(d_lo, (b_hi - value) / slope), d_hi = std::min(d_hi, (b_lo - value) / slope);
+      } else if (value < b_lo || value > b_hi) {
+        d_lo = INFINITY;
+      }
+    };
+    for (int j = 0; j <= kInstants; ++j) {
+      const double t = T * j / kInstants, r = t / T;
+      Eigen::Vector3d p, v, a;
+      q0.Evaluate(t, &p, &v, &a);
+      // the minimum-jerk profile m(r) = 10 r^3 - 15 r^4 + 6 r^5 per metre of D: m' = 30 r^2 (1 - r)^2 / T,
+      // m'' = 60 r (1 - r) (1 - 2 r) / T^2
+      const double m_v = 30.0 * r * r * (1.0 - r) * (1.0 - r) / T;
+      const double m_a = 60.0 * r * (1.0 - r) * (1.0 - 2.0 * r) / (T * T);
+      within(v[i], m_v, v_lo[i], v_hi[i]);
+      within(a[i], m_a, -a_max, a_max);
+    }
+    if (!(d_lo <= d_hi)) return false;
+    const double margin = 0.01 * (d_hi - d_lo);
+    (*lo)[i] = p0[i] + d_lo + margin;
+    (*hi)[i] = p0[i] + d_hi - margin;
+  }
+  return true;
+}
+
+double EarliestDescent(double z0, double vz0, double az0, double a_max, double tau_lo, double tau_hi) noexcept {
+  constexpr double kStep = 1e-3;  // s
+  if (!(tau_hi > tau_lo)) return tau_hi;
+  const int n = static_cast<int>(std::ceil((tau_hi - tau_lo) / kStep));
+  for (int j = 0; j < n; ++j) {
+    const double tau = tau_lo + j * kStep;
+    const QuinticDescent q = QuinticDescent::Make(Eigen::Vector3d(0.0, 0.0, z0), Eigen::Vector3d(0.0, 0.0, vz0),
+                                                  Eigen::Vector3d(0.0, 0.0, az0), Eigen::Vector3d::Zero(), tau);
+    const double p[6] = {q.c[0].z(), q.c[1].z(), q.c[2].z(), q.c[3].z(), q.c[4].z(), q.c[5].z()};
+    double max_a, min_z;
+    AxisExtremes(p, tau, &max_a, nullptr, nullptr, &min_z);
+    if (min_z >= -1e-9 && max_a <= a_max) return tau;
+  }
+  return tau_hi;
+}
+
+}  // namespace gaitsynth::planner
