@@ -13,14 +13,26 @@ double Poly(const double* c, int n, double t) noexcept {
   return v;
 }
 
-// The root of the polynomial c (n coefficients) in [a, b], where it changes sign (bisection to 1e-14 s).
+// The root of the polynomial c (n coefficients) in [a, b], where it changes sign: Newton's method kept inside the
+// bracket (bisection when a step would leave it or not halve the one before), to 1e-14 s.
 double Bisect(const double* c, int n, double a, double b) noexcept {
+  double d[5] = {0, 0, 0, 0, 0};
+  for (int k = 1; k < n; ++k) d[k - 1] = k * c[k];
   const bool neg_a = Poly(c, n, a) < 0.0;
-  for (int it = 0; it < 100 && b - a > 1e-14; ++it) {
-    const double m = 0.5 * (a + b);
-    ((Poly(c, n, m) < 0.0) == neg_a ? a : b) = m;
+  double x = 0.5 * (a + b), step_old = b - a;
+  for (int it = 0; it < 60 && b - a > 1e-14; ++it) {
+    const double f = Poly(c, n, x);
+    if (f == 0.0) return x;
+    ((f < 0.0) == neg_a ? a : b) = x;
+    const double df = Poly(d, n - 1, x);
+    const double newton = df != 0.0 ? x - f / df : NAN;
+    const bool take = newton > a && newton < b && 2.0 * std::fabs(newton - x) <= step_old;
+    const double next = take ? newton : 0.5 * (a + b);
+    step_old = std::fabs(next - x);
+    if (step_old < 1e-15) return next;
+    x = next;
   }
-  return 0.5 * (a + b);
+  return x;
 }
 
 // The points in (a, b) where the polynomial c (n <= 6 coefficients) changes sign, increasing; returns how many.
@@ -58,15 +70,37 @@ void PolyRange(const double* p, int n, double T, double* lo, double* hi) noexcep
   }
 }
 
+// The largest |a0 + a1 t + a2 t^2 + a3 t^3| over [0, T]: at the ends or at a real root in (0, T) of the derivative,
+// a quadratic (closed form, the stable pair of roots)
+double MaxAbsCubic(double a0, double a1, double a2, double a3, double T) noexcept {
+  const double c[4] = {a0, a1, a2, a3};
+  double m = std::max(std::fabs(a0), std::fabs(Poly(c, 4, T)));
+  const double qa = 3.0 * a3, qb = 2.0 * a2, qc = a1;
+  double roots[2];
+  int n = 0;
+  if (std::fabs(qa) > 1e-300) {
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc >= 0.0) {
+      const double sq = std::sqrt(disc), q = -0.5 * (qb + (qb >= 0.0 ? sq : -sq));  // roots q / qa and qc / q
+      roots[n++] = q / qa;
+      if (q != 0.0) roots[n++] = qc / q;
+    }
+  } else if (std::fabs(qb) > 1e-300) {
+    roots[n++] = -qc / qb;
+  }
+  for (int r = 0; r < n; ++r) {
+    if (roots[r] > 0.0 && roots[r] < T) m = std::max(m, std::fabs(Poly(c, 4, roots[r])));
+  }
+  return m;
+}
+
 // One axis of QuinticDescent::ComputeExtremes: the largest |p''| over [0, T]; the range [v_lo, v_hi] of p' if v_lo
 // is given; the lowest p if min_p is given.
 void AxisExtremes(const double* p, double T, double* max_a, double* v_lo, double* v_hi, double* min_p) noexcept {
   const double v[5] = {p[1], 2.0 * p[2], 3.0 * p[3], 4.0 * p[4], 5.0 * p[5]};
-  const double a[4] = {v[1], 2.0 * v[2], 3.0 * v[3], 4.0 * v[4]};
-  double lo, hi;
-  PolyRange(a, 4, T, &lo, &hi);
-  *max_a = std::max(std::fabs(lo), std::fabs(hi));
+  *max_a = MaxAbsCubic(v[1], 2.0 * v[2], 3.0 * v[3], 4.0 * v[4], T);
   if (v_lo != nullptr) PolyRange(v, 5, T, v_lo, v_hi);
+  double hi;
   if (min_p != nullptr) PolyRange(p, 6, T, min_p, &hi);
 }
 
@@ -152,17 +186,28 @@ bool ReachableLandings(const Eigen::Vector3d& p0, const Eigen::Vector3d& v0, con
 }
 
 double EarliestDescent(double z0, double vz0, double az0, double a_max, double tau_lo, double tau_hi) noexcept {
-  constexpr double kStep = 1e-3;  // s
+  // the first feasible duration on a 4 ms grid, then the first feasible 1 ms point of the 4 ms before it
+  constexpr double kCoarse = 4e-3, kFine = 1e-3;  // s
   if (!(tau_hi > tau_lo)) return tau_hi;
-  const int n = static_cast<int>(std::ceil((tau_hi - tau_lo) / kStep));
-  for (int j = 0; j < n; ++j) {
-    const double tau = tau_lo + j * kStep;
+  auto feasible = [&](double tau) {
     const QuinticDescent q = QuinticDescent::Make(Eigen::Vector3d(0.0, 0.0, z0), Eigen::Vector3d(0.0, 0.0, vz0),
                                                   Eigen::Vector3d(0.0, 0.0, az0), Eigen::Vector3d::Zero(), tau);
     const double p[6] = {q.c[0].z(), q.c[1].z(), q.c[2].z(), q.c[3].z(), q.c[4].z(), q.c[5].z()};
-    double max_a, min_z;
-    AxisExtremes(p, tau, &max_a, nullptr, nullptr, &min_z);
-    if (min_z >= -1e-9 && max_a <= a_max) return tau;
+    // the acceleration first (closed form), the height only where that holds
+    if (MaxAbsCubic(2.0 * p[2], 6.0 * p[3], 12.0 * p[4], 20.0 * p[5], tau) > a_max) return false;
+    double lo, hi;
+    PolyRange(p, 6, tau, &lo, &hi);
+    return lo >= -1e-9;
+  };
+  const int n = static_cast<int>(std::ceil((tau_hi - tau_lo) / kCoarse));
+  for (int j = 0; j < n; ++j) {
+    const double tau = tau_lo + j * kCoarse;
+    if (!feasible(tau)) continue;
+    for (int i = 3; i >= 1 && j > 0; --i) {
+      if (!feasible(tau - i * kFine)) continue;
+      return tau - i * kFine;
+    }
+    return tau;
   }
   return tau_hi;
 }

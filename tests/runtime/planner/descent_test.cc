@@ -149,7 +149,7 @@ TEST(ReachableLandings, IsTheSetOfEndPointsWithinTheLimitsUpToItsMargin) {
 
 TEST(EarliestDescent, RestToRestMatchesTheMinimumJerkClosedForm) {
   // from rest at height h: the minimum-jerk profile's peak acceleration is 10 sqrt(3) / 3 h / tau^2, so the earliest
-  // tau is sqrt(5.7735 h / a_max), on the 1 ms grid from tau_lo upwards
+  // tau is sqrt(5.7735 h / a_max), rounded up to the 1 ms grid from tau_lo
   for (double h : {0.02, 0.05, 0.07, 0.1}) {
     for (double a_max : {15.0, 30.0, 40.0}) {
       const double exact = std::sqrt(10.0 * std::sqrt(3.0) / 3.0 * h / a_max);
@@ -163,7 +163,7 @@ TEST(EarliestDescent, RestToRestMatchesTheMinimumJerkClosedForm) {
   EXPECT_DOUBLE_EQ(EarliestDescent(0.07, 0.0, 0.0, 30.0, 0.02, 0.05), 0.05);
 }
 
-TEST(EarliestDescent, IsTheFirstFeasibleDurationOnItsGrid) {
+TEST(EarliestDescent, IsTheFirstFeasibleDurationOnItsGrids) {
   std::mt19937_64 rng(3);
   for (int k = 0; k < 100; ++k) {
     const double z0 = std::uniform_real_distribution<double>(0.0, 0.1)(rng);
@@ -180,8 +180,9 @@ TEST(EarliestDescent, IsTheFirstFeasibleDurationOnItsGrid) {
     if (tau < 0.4) {
       EXPECT_TRUE(feasible(tau)) << k;
     }
-    // no earlier grid point is feasible
-    for (double t = 0.02; t < tau - 1e-12; t += 1e-3) EXPECT_FALSE(feasible(t)) << k << " at " << t;
+    // no earlier point of the 4 ms grid is feasible, nor the 1 ms point before it
+    for (double t = 0.02; t < tau - 1e-12; t += 4e-3) EXPECT_FALSE(feasible(t)) << k << " at " << t;
+    if (tau > 0.02 + 1e-12 && tau < 0.4) EXPECT_FALSE(feasible(tau - 1e-3)) << k;
   }
 }
 

@@ -39,9 +39,11 @@ bool ReachableLandings(const Eigen::Vector3d& p0, const Eigen::Vector3d& v0, con
                        Eigen::Vector2d* lo, Eigen::Vector2d* hi) noexcept;
 
 // The earliest touchdown of a vertical descent from height z0 >= 0 with vertical velocity vz0 and acceleration az0
-// to z = 0 at rest: the smallest duration in [tau_lo, tau_hi] on a grid of 1 ms whose quintic keeps z >= 0 and
-// |z''| <= a_max (each candidate checked exactly by ComputeExtremes). tau_hi if none is (the kept touchdown then
-// holds). Bounded: at most (tau_hi - tau_lo) / 1 ms + 1 candidates, each O(1).
+// to z = 0 at rest: the smallest duration in [tau_lo, tau_hi) whose quintic keeps z >= 0 and |z''| <= a_max (each
+// candidate checked exactly by the extremes of ComputeExtremes), searched on a 4 ms grid from tau_lo and refined to
+// the first feasible 1 ms point within the 4 ms before it (feasibility is a threshold in the duration for a descent
+// from near rest; a window shorter than 4 ms would be missed). tau_hi if none is (the kept touchdown then holds).
+// Bounded: at most (tau_hi - tau_lo) / 4 ms + 3 candidates.
 double EarliestDescent(double z0, double vz0, double az0, double a_max, double tau_lo, double tau_hi) noexcept;
 
 }  // namespace gaitsynth::planner

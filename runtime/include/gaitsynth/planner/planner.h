@@ -176,7 +176,10 @@ struct SwingSafetyOptions {
   // T >= the touchdown. At most retime_candidates extra solves in that tick, none once the swing descends.
   // m/s^2 per axis: issue 12's swings peak at <= 40 m/s^2 (the nominal one at ~15)
   double retime_max_acceleration = 30.0;
-  double retime_min_improvement = 0.03;  // m of capture violation
+  // m of capture violation. A smaller violation the kept swing still recovers by adapting its landing: measured on
+  // Fig. 9 (capture + anticipation), 0.001-0.01 m re-timed the 45 deg apex push below what the kept swing tolerated
+  // (347 -> 343 N), 0.02 the 90 deg one (280 -> 278 N); 0.03 leaves no cell below it; 0.05 loses the 0 deg gain
+  double retime_min_improvement = 0.03;
   // candidate touchdowns, evenly from the earliest descent's to (not including) the kept one: a later one reaches
   // farther (measured on Fig. 9: 4 / 8 / 16 give the same median and worst cell, 8 the best 180/225 deg mid-swing)
   int retime_candidates = 8;
