@@ -83,7 +83,9 @@ TEST(PlannerRetime, ApexPushTheKeptTouchdownCannotAnswerLandsEarlierWithinTheFoo
     peak_vx = std::max(peak_vx, std::fabs(a.swing_foot_velocity.x()));
     peak_vy = std::max(peak_vy, std::fabs(a.swing_foot_velocity.y()));
     const Eigen::Vector3d acc = (out[k + 1].swing_foot_velocity - a.swing_foot_velocity) / kTickPeriod;
-    if (k + 1 < k1) EXPECT_LE(acc.cwiseAbs().maxCoeff(), s.retime_max_acceleration + 1e-9) << k;
+    if (k + 1 < k1) {
+      EXPECT_LE(acc.cwiseAbs().maxCoeff(), s.retime_max_acceleration + 1e-9) << k;
+    }
     peak_a = std::max(peak_a, acc.cwiseAbs().maxCoeff());
     // the landing is committed: the same point every tick until touchdown
     EXPECT_EQ(a.next_footstep, out[k0].next_footstep) << k;
@@ -109,7 +111,9 @@ TEST(PlannerRetime, ApexPushTheKeptTouchdownCannotAnswerLandsEarlierWithinTheFoo
   // recovered in the QCQP's own terms: from the second step after the push on, every solve's touchdown DCM is in
   // the next foot's capture region, and the walk is back on its reference width at the end
   for (const PlannerOutput& a : out) {
-    if (a.step_index >= 5 && a.solved) EXPECT_EQ(a.qcqp_summary.capture_violation, 0.0) << a.t;
+    if (a.step_index >= 5 && a.solved) {
+      EXPECT_EQ(a.qcqp_summary.capture_violation, 0.0) << a.t;
+    }
   }
   EXPECT_NEAR(std::fabs(out.back().step.s_y), 0.206, 1e-3);
 }
