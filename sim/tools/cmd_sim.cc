@@ -17,6 +17,7 @@
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/sim_io.h"
 #include "gaitsynth/sim/simulator.h"
+#include "sim_flags.h"
 
 namespace gaitsynth::tools {
 namespace {
@@ -44,40 +45,17 @@ const char* kUsage =
 
 
 int RunSim(int argc, char** argv) {
-  std::string scenario_path, config_path, model_arg, out_dir, golden_path;
-  bool json = false, max_scale = false, show_capturability = false;
-  double push_scale = 1.0;
+  SimFlags io;
+  PushFlags push;
+  bool show_capturability = false;
   std::string faults_arg;
   double fault_seed = 11;
   bool fault_policy = true;
   std::string command = "gaitsynth sim";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) throw Error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return 0;
-    } else if (a == "--scenario") {
-      scenario_path = value();
-    } else if (a == "--config") {
-      config_path = value();
-    } else if (a == "--model") {
-      model_arg = value();
-    } else if (a == "--out") {
-      out_dir = value();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--push-scale") {
-      push_scale = ParseDouble("--push-scale", value());
-      if (!(push_scale >= 0.0 && push_scale <= 100.0)) throw Error("--push-scale violates in [0, 100]");
-    } else if (a == "--max-push-scale") {
-      max_scale = true;
-    } else if (a == "--write-golden") {
-      golden_path = value();
-    } else if (a == "--capturability") {
+  // the shared flag groups (sim_flags.h), then this command's own flags
+  const int exit_code = ParseOptions(argc, argv, "sim", kUsage, [&](const std::string& a, const auto& value) {
+    if (io.Parse(a, value) || push.Parse(a, value)) return true;
+    if (a == "--capturability") {
       show_capturability = true;
     } else if (a == "--faults") {
       faults_arg = value();
@@ -89,25 +67,26 @@ int RunSim(int argc, char** argv) {
     } else if (a == "--no-fault-policy") {
       fault_policy = false;
     } else {
-      std::fprintf(stderr, "gaitsynth sim: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
+      return false;
     }
-  }
+    return true;
+  });
+  if (exit_code >= 0) return exit_code;
   for (int i = 0; i < argc; ++i) command += i ? std::string(" ") + argv[i] : "";
-  if (scenario_path.empty()) {
+  if (io.scenario.empty()) {
     std::fprintf(stderr, "gaitsynth sim: --scenario is required\n%s", kUsage);
     return 2;
   }
 
-  if (!golden_path.empty() && !faults_arg.empty()) {
+  if (!push.golden.empty() && !faults_arg.empty()) {
     throw Error("--write-golden violates no --faults (gaitsynth validate replays the run without sensor faults)");
   }
 
   // inputs
-  const sim::Scenario scenario = sim::LoadScenario(scenario_path);
+  const sim::Scenario scenario = sim::LoadScenario(io.scenario);
   std::string config_text, config_origin;
-  const planner::PlannerOptions config = sim::LoadConfigOrDefault(config_path, &config_text, &config_origin);
-  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(model_arg));
+  const planner::PlannerOptions config = sim::LoadConfigOrDefault(io.config, &config_text, &config_origin);
+  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(io.model));
   const Kmp kmp(model.model);
   const planner::PlannerOptions options = sim::OptionsForScenario(config, scenario);
   sim::SimulatorOptions sim_options;
@@ -121,46 +100,46 @@ int RunSim(int argc, char** argv) {
   for (const auto& p : pushes) joint_limit = std::min(joint_limit, p.max_scale_joint);
 
   double k_max = -1.0;
-  if (max_scale) {
+  if (push.max_scale) {
     k_max = simulator.MaxPushScale(scenario);
-    push_scale = k_max;
+    push.push_scale = k_max;
   }
-  const sim::SimResult result = simulator.Run(scenario, push_scale);
+  const sim::SimResult result = simulator.Run(scenario, push.push_scale);
 
-  if (!out_dir.empty()) {
+  if (!io.out.empty()) {
     std::error_code ec;
-    std::filesystem::create_directories(out_dir, ec);
-    if (ec) throw Error(out_dir + ": cannot create the output folder: " + ec.message());
-    WriteFileAtomically(out_dir + "/timeseries.csv", sim::SamplesCsv(result));
-    WriteFileAtomically(out_dir + "/steps.csv", sim::StepsCsv(result));
-    WriteFileAtomically(out_dir + "/steps.txt", sim::StepTable(result));
-    WriteFileAtomically(out_dir + "/run.pb", sim::SerializeSimRun(result, 1));
-    WriteFileAtomically(out_dir + "/summary.json", sim::SummaryJson(result) + "\n");
+    std::filesystem::create_directories(io.out, ec);
+    if (ec) throw Error(io.out + ": cannot create the output folder: " + ec.message());
+    WriteFileAtomically(io.out + "/timeseries.csv", sim::SamplesCsv(result));
+    WriteFileAtomically(io.out + "/steps.csv", sim::StepsCsv(result));
+    WriteFileAtomically(io.out + "/steps.txt", sim::StepTable(result));
+    WriteFileAtomically(io.out + "/run.pb", sim::SerializeSimRun(result, 1));
+    WriteFileAtomically(io.out + "/summary.json", sim::SummaryJson(result) + "\n");
     const std::vector<sim::SimSwing> swings = sim::Swings(result);
-    WriteFileAtomically(out_dir + "/swings.csv", sim::SwingsCsv(swings));
-    WriteFileAtomically(out_dir + "/swings.json", sim::SwingsJson(swings) + "\n");
-    WriteFileAtomically(out_dir + "/capturability.txt", sim::CapturabilityReport(simulator.capturability(), pushes));
-    WriteFileAtomically(out_dir + "/capturability.json",
+    WriteFileAtomically(io.out + "/swings.csv", sim::SwingsCsv(swings));
+    WriteFileAtomically(io.out + "/swings.json", sim::SwingsJson(swings) + "\n");
+    WriteFileAtomically(io.out + "/capturability.txt", sim::CapturabilityReport(simulator.capturability(), pushes));
+    WriteFileAtomically(io.out + "/capturability.json",
                         sim::CapturabilityJson(simulator.capturability(), pushes) + "\n");
   }
-  if (!golden_path.empty()) {
+  if (!push.golden.empty()) {
     sim::GoldenInfo info;
     info.scenario_text = sim::ScenarioToText(scenario);
-    info.scenario_origin = scenario_path;
+    info.scenario_origin = io.scenario;
     info.config_text = config_text;
     info.model = model.name;
     info.model_sha256 = model.sha256;
     info.command = command;
-    info.push_scale = push_scale;
-    sim::WriteGolden(golden_path, info, result);
+    info.push_scale = push.push_scale;
+    sim::WriteGolden(push.golden, info, result);
   }
 
-  if (json) {
+  if (io.json) {
     std::string s = sim::SummaryJson(result);
     s.pop_back();  // extend the object
     s += ", \"model\": " + sim::JsonQuote(model.name) + ", \"model_sha256\": " + sim::JsonQuote(model.sha256) +
          ", \"config\": " + sim::JsonQuote(config_origin);
-    if (max_scale) {
+    if (push.max_scale) {
       char b[160];
       std::snprintf(b, sizeof(b), ", \"max_push_scale\": %.4f, \"capturability_max_scale\": %.4f", k_max,
                     pushes.empty() ? 0.0 : joint_limit);
@@ -172,7 +151,7 @@ int RunSim(int argc, char** argv) {
     return 0;
   }
   std::printf("scenario %s (%s weights), model %s, config %s, push scale %.4f\n", scenario.name.c_str(),
-              scenario.weights.c_str(), model.name.c_str(), config_origin.c_str(), push_scale);
+              scenario.weights.c_str(), model.name.c_str(), config_origin.c_str(), push.push_scale);
   std::printf("%s", sim::StepTable(result).c_str());
   {
     // the commanded swings' figures (issue 12)
@@ -206,13 +185,13 @@ int RunSim(int argc, char** argv) {
     std::printf("planner reported faults on %d ticks (%d degraded): %s\n", result.fault_ticks, result.degraded_ticks,
                 sim::FaultNamesJson(result.faults_seen).c_str());
   }
-  if (max_scale) {
+  if (push.max_scale) {
     std::printf("max_push_scale = %.4f (capturability bound on the scale, joint: %.4f)\n", k_max, joint_limit);
   }
-  if (show_capturability || max_scale) {
+  if (show_capturability || push.max_scale) {
     std::printf("%s", sim::CapturabilityReport(simulator.capturability(), pushes).c_str());
   }
-  if (!out_dir.empty()) std::printf("outputs in %s/\n", out_dir.c_str());
+  if (!io.out.empty()) std::printf("outputs in %s/\n", io.out.c_str());
   return 0;
 }
 

@@ -18,6 +18,7 @@
 #include "gaitsynth/sim/simulator.h"
 #include "gaitsynth/sim/soak.h"
 #include "gaitsynth/sim/sweep.h"
+#include "sim_flags.h"
 
 namespace gaitsynth::tools {
 namespace {
@@ -42,21 +43,15 @@ long ResidentKb() {
 }
 
 int RunSoak(int argc, char** argv) {
-  std::string scenario_path = "artifacts/scenarios/sec5a_push_recovery.pbtxt", config_path, model_arg, out_path;
+  SimFlags io;
+  io.scenario = "artifacts/scenarios/sec5a_push_recovery.pbtxt";
   std::string faults_arg;
-  bool json = false;
   sim::SoakOptions o;
   o.duration_s = 600.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) throw Error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return 0;
-    } else if (a == "--duration") {
+  // the shared flag groups (sim_flags.h), then this command's own flags
+  const int exit_code = ParseOptions(argc, argv, "soak", kUsage, [&](const std::string& a, const auto& value) {
+    if (io.Parse(a, value)) return true;
+    if (a == "--duration") {
       o.duration_s = ParseDouble(a, value());
     } else if (a == "--seed") {
       const int seed = ParseInt(a, value());
@@ -68,25 +63,16 @@ int RunSoak(int argc, char** argv) {
       o.force_fraction_max = ParseDouble(a, value());
     } else if (a == "--faults") {
       faults_arg = value();
-    } else if (a == "--scenario") {
-      scenario_path = value();
-    } else if (a == "--config") {
-      config_path = value();
-    } else if (a == "--model") {
-      model_arg = value();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--out") {
-      out_path = value();
     } else {
-      std::fprintf(stderr, "gaitsynth soak: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
+      return false;
     }
-  }
+    return true;
+  });
+  if (exit_code >= 0) return exit_code;
   if (!faults_arg.empty()) o.faults = sim::SensorFaultModel::FromNames(faults_arg, o.seed + 1000);
-  const sim::Scenario scenario = sim::LoadScenario(scenario_path);
-  const planner::PlannerOptions config = sim::LoadConfigOrDefault(config_path, nullptr, nullptr);
-  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(model_arg));
+  const sim::Scenario scenario = sim::LoadScenario(io.scenario);
+  const planner::PlannerOptions config = sim::LoadConfigOrDefault(io.config, nullptr, nullptr);
+  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(io.model));
   const Kmp kmp(model.model);
 
   // the tolerable forces of the controller (Fig. 9 sweep, ankle + stepping), 8 directions x 2 onset phases
@@ -133,8 +119,8 @@ int RunSoak(int argc, char** argv) {
                 s.ticks > 0 ? 1e6 * wall_s / s.ticks : 0.0, rss_start, rss_max, rss_end,
                 static_cast<unsigned long long>(o.seed));
   const std::string js = b;
-  if (!out_path.empty()) WriteFileAtomically(out_path, js + "\n");
-  if (json) {
+  if (!io.out.empty()) WriteFileAtomically(io.out, js + "\n");
+  if (io.json) {
     std::printf("%s\n", js.c_str());
   } else {
     std::printf("soak: %.0f s simulated (%ld ticks, %d steps) in %.1f s wall (%.2f us/tick; sweep %.1f s)\n", s.t,

@@ -14,6 +14,7 @@
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/sim_io.h"
 #include "gaitsynth/sim/sweep.h"
+#include "sim_flags.h"
 #ifdef GAITSYNTH_WITH_MUJOCO
 #include "gaitsynth/sim/wholebody_sweep.h"
 #include "wholebody_tool.h"
@@ -56,29 +57,22 @@ const char* kUsage =
 
 
 int RunSweepCommand(int argc, char** argv) {
-  std::string scenario_path = "artifacts/scenarios/sec5a_push_recovery.pbtxt", config_path, model_arg, out_path;
-  bool json = false;
+  SimFlags io;
+  io.scenario = "artifacts/scenarios/sec5a_push_recovery.pbtxt";
   sim::SweepOptions o;
   std::string probe;
   double probe_angle = 0.0, probe_force = 0.0;
   int probe_phase = 0;
   // --wholebody
-  bool wholebody = false, no_lip = false, noise = false, compliance = false, phases_set = false, max_force_set = false,
-       tolerance_set = false, scenario_set = false, default_estimator = false,
+  WholeBodyFlags wb;
+  bool wholebody = false, no_lip = false, phases_set = false, max_force_set = false, tolerance_set = false,
        max_scale = false;
-  double grid_step = 40.0, stiffness = -1.0;
-  long noise_seed = -1;
-  std::string robot_path, runs_list;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) throw Error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return 0;
-    } else if (a == "--strategies") {
+  double grid_step = 40.0;
+  std::string runs_list;
+  // the shared flag groups (sim_flags.h), then this command's own flags
+  const int exit_code = ParseOptions(argc, argv, "sweep", kUsage, [&](const std::string& a, const auto& value) {
+    if (io.Parse(a, value) || wb.Parse(a, value)) return true;
+    if (a == "--strategies") {
       o.strategies.clear();
       std::stringstream ss(value());
       std::string name;
@@ -123,51 +117,27 @@ int RunSweepCommand(int argc, char** argv) {
     } else if (a == "--force") {
       probe_force = ParseDouble(a, value());
       if (!(probe_force >= 0)) throw Error("--force violates >= 0");
-    } else if (a == "--scenario") {
-      scenario_path = value();
-      scenario_set = true;
     } else if (a == "--wholebody") {
       wholebody = true;
     } else if (a == "--no-lip") {
       no_lip = true;
-    } else if (a == "--noise") {
-      noise = true;
-    } else if (a == "--noise-seed") {
-      noise_seed = ParseInt(a, value());
-      if (noise_seed < 0) throw Error("--noise-seed violates >= 0");
     } else if (a == "--max-push-scale") {
       max_scale = true;
-    } else if (a == "--default-estimator") {
-      default_estimator = true;
-    } else if (a == "--compliance") {
-      compliance = true;
-    } else if (a == "--stiffness") {
-      stiffness = ParseDouble(a, value());
-      if (!(stiffness > 0)) throw Error("--stiffness violates > 0");
     } else if (a == "--grid-step") {
       grid_step = ParseDouble(a, value());
       if (!(grid_step > 0)) throw Error("--grid-step violates > 0");
-    } else if (a == "--robot") {
-      robot_path = value();
     } else if (a == "--runs") {
       runs_list = value();
-    } else if (a == "--config") {
-      config_path = value();
-    } else if (a == "--model") {
-      model_arg = value();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--out") {
-      out_path = value();
     } else {
-      std::fprintf(stderr, "gaitsynth sweep: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
+      return false;
     }
-  }
+    return true;
+  });
+  if (exit_code >= 0) return exit_code;
   if (wholebody) {
 #ifdef GAITSYNTH_WITH_MUJOCO
     if (!probe.empty()) throw Error("--probe violates not with --wholebody (use gaitsynth wholebody)");
-    if (!scenario_set) scenario_path = "artifacts/scenarios/wb_walk_default.pbtxt";
+    if (!io.scenario_set) io.scenario = "artifacts/scenarios/wb_walk_default.pbtxt";
     sim::WholeBodySweepOptions wo;
     sim::SweepOptions& so = wo.sweep;
     so.strategies = o.strategies;
@@ -181,18 +151,11 @@ int RunSweepCommand(int argc, char** argv) {
     wo.criterion = o.criterion == sim::SweepCriterion::kRecover ? sim::WholeBodyCriterion::kRecover
                                                                  : sim::WholeBodyCriterion::kSurvive;
     wo.run_lip = !no_lip;
-    wo.sim.model_path = robot_path.empty() ? std::string(kDefaultRobot) : robot_path;
-    wo.sim.noise.enabled = noise;
-    if (noise_seed >= 0) wo.sim.noise.seed = static_cast<std::uint64_t>(noise_seed);
-    // the controller's estimator tuned for the noisy sensors (state_estimator.h), unless --default-estimator
-    if (noise && !default_estimator) {
-      wo.sim.controller.estimator = wholebody::NoisySensorEstimatorOptions(wo.sim.controller.estimator);
-    }
-    wo.sim.compliance.enabled = compliance;
-    if (stiffness > 0) wo.sim.compliance.stiffness = stiffness;
+    wo.sim.model_path = wb.robot.empty() ? std::string(kDefaultRobot) : wb.robot;
+    ApplyWholeBodyFlags(wb, &wo.sim);
     std::string config_text, config_origin;
-    const planner::PlannerOptions wconfig = LoadWholeBodyConfig(config_path, &config_text, &config_origin);
-    const sim::ModelSource wmodel = sim::LoadModelSource(sim::DefaultModelName(model_arg));
+    const planner::PlannerOptions wconfig = LoadWholeBodyConfig(io.config, &config_text, &config_origin);
+    const sim::ModelSource wmodel = sim::LoadModelSource(sim::DefaultModelName(io.model));
     const Kmp wkmp(wmodel.model);
     if (!runs_list.empty()) {
       // each scenario once, one line each
@@ -210,7 +173,7 @@ int RunSweepCommand(int argc, char** argv) {
         const sim::WholeBodySimResult r = simulator.Run(sc);
         const char* outcome = r.unstable ? "UNSTABLE" : r.fell ? "FELL" : r.recovered ? "recovered" : "no_fall";
         std::printf("%-27s %-5s %-5s %-10s %5zu  %15.4f  %9.2f / %-9.2f  %10.1f / %-10.1f  %16.1f  %9.3f  %15.2f  %11ld  %7.1f\n",
-                    sc.name.c_str(), noise ? "on" : "off", compliance ? "on" : "off", outcome, r.steps.size(),
+                    sc.name.c_str(), wb.noise ? "on" : "off", wb.compliance ? "on" : "off", outcome, r.steps.size(),
                     r.max_footstep_error, 1e3 * r.max_com_position_error, 1e3 * r.rms_com_position_error,
                     1e3 * r.max_com_velocity_error, 1e3 * r.rms_com_velocity_error, 1e3 * r.max_cop_error,
                     r.max_torque_ratio, r.max_spring_deflection * 180.0 / M_PI, r.noise.ft_dropouts, r.wall_time);
@@ -220,12 +183,12 @@ int RunSweepCommand(int argc, char** argv) {
       }
       return 0;
     }
-    const sim::Scenario wscenario = sim::LoadScenario(scenario_path);
+    const sim::Scenario wscenario = sim::LoadScenario(io.scenario);
     const sim::WholeBodySweepResult wr =
         sim::RunWholeBodySweep(wscenario, wconfig, wkmp, wmodel.model.conventions.swing_convention, wo);
     const std::string js = sim::WholeBodySweepJson(wr);
-    if (!out_path.empty()) WriteFileAtomically(out_path, js + "\n");
-    if (json) {
+    if (!io.out.empty()) WriteFileAtomically(io.out, js + "\n");
+    if (io.json) {
       std::printf("%s\n", js.c_str());
     } else {
       std::printf("%s", sim::WholeBodySweepTable(wr).c_str());
@@ -235,9 +198,9 @@ int RunSweepCommand(int argc, char** argv) {
     throw Error("--wholebody violates a build with MuJoCo (libmujoco-dev)");
 #endif
   }
-  const sim::Scenario scenario = sim::LoadScenario(scenario_path);
-  const planner::PlannerOptions config = sim::LoadConfigOrDefault(config_path, nullptr, nullptr);
-  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(model_arg));
+  const sim::Scenario scenario = sim::LoadScenario(io.scenario);
+  const planner::PlannerOptions config = sim::LoadConfigOrDefault(io.config, nullptr, nullptr);
+  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(io.model));
   const Kmp kmp(model.model);
   if (!probe.empty()) {
     // one sweep point, recorded
@@ -254,17 +217,17 @@ int RunSweepCommand(int argc, char** argv) {
     const std::string summary = sim::SummaryJson(run);
     std::printf("%s\ntolerated (%s): %s (%s)\n%s", summary.c_str(), sim::ToString(o.criterion),
                 tolerated ? "yes" : "no", note.c_str(), sim::StepTable(run).c_str());
-    if (!out_path.empty()) {
-      WriteFileAtomically(out_path + "/timeseries.csv", sim::SamplesCsv(run));
-      WriteFileAtomically(out_path + "/steps.csv", sim::StepsCsv(run));
-      WriteFileAtomically(out_path + "/summary.json", summary + "\n");
+    if (!io.out.empty()) {
+      WriteFileAtomically(io.out + "/timeseries.csv", sim::SamplesCsv(run));
+      WriteFileAtomically(io.out + "/steps.csv", sim::StepsCsv(run));
+      WriteFileAtomically(io.out + "/summary.json", summary + "\n");
     }
     return 0;
   }
   const sim::SweepResult r = sim::RunSweep(scenario, config, kmp, model.model.conventions.swing_convention, o);
   const std::string js = sim::SweepJson(r);
-  if (!out_path.empty()) WriteFileAtomically(out_path, js + "\n");
-  if (json) {
+  if (!io.out.empty()) WriteFileAtomically(io.out, js + "\n");
+  if (io.json) {
     std::printf("%s\n", js.c_str());
   } else {
     std::printf("%s", sim::SweepTable(r).c_str());

@@ -20,6 +20,7 @@
 #include "gaitsynth/sim/wholebody_sim.h"
 #include "gaitsynth/wholebody/wholebody_controller.h"
 #include "wholebody_render.h"
+#include "sim_flags.h"
 #include "wholebody_tool.h"
 
 namespace gaitsynth::tools {
@@ -56,55 +57,19 @@ const char* kUsage =
     "  --compliance      series-elastic leg joints (sim/wholebody_compliance.h), --stiffness K in N m/rad\n";
 
 int RunWholeBody(int argc, char** argv) {
-  std::string scenario_path, config_path, model_arg, robot_path = kDefaultRobot, out_dir, golden_path, render_dir;
-  bool json = false, max_scale = false, oracle = false, noise = false, default_estimator = false, compliance = false;
-  long noise_seed = -1;
-  double stiffness = -1.0;
-  double push_scale = 1.0, duration = -1.0;
+  SimFlags io;
+  PushFlags push;
+  WholeBodyFlags wb;
+  std::string render_dir;
+  bool oracle = false;
+  double duration = -1.0;
   std::string command = "gaitsynth";
   for (int i = 0; i < argc; ++i) command += std::string(" ") + argv[i];
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) throw Error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return 0;
-    } else if (a == "--scenario") {
-      scenario_path = value();
-    } else if (a == "--config") {
-      config_path = value();
-    } else if (a == "--model") {
-      model_arg = value();
-    } else if (a == "--robot") {
-      robot_path = value();
-    } else if (a == "--out") {
-      out_dir = value();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--push-scale") {
-      push_scale = ParseDouble("--push-scale", value());
-      if (!(push_scale >= 0.0 && push_scale <= 100.0)) throw Error("--push-scale violates in [0, 100]");
-    } else if (a == "--max-push-scale") {
-      max_scale = true;
-    } else if (a == "--oracle-state") {
+  // the shared flag groups (sim_flags.h), then this command's own flags
+  const int exit_code = ParseOptions(argc, argv, "wholebody", kUsage, [&](const std::string& a, const auto& value) {
+    if (io.Parse(a, value) || push.Parse(a, value) || wb.Parse(a, value)) return true;
+    if (a == "--oracle-state") {
       oracle = true;
-    } else if (a == "--write-golden") {
-      golden_path = value();
-    } else if (a == "--noise") {
-      noise = true;
-    } else if (a == "--noise-seed") {
-      noise_seed = ParseInt(a, value());
-      if (noise_seed < 0) throw Error("--noise-seed violates >= 0");
-    } else if (a == "--default-estimator") {
-      default_estimator = true;
-    } else if (a == "--compliance") {
-      compliance = true;
-    } else if (a == "--stiffness") {
-      stiffness = ParseDouble(a, value());
-      if (!(stiffness > 0.0)) throw Error("--stiffness violates > 0");
     } else if (a == "--render") {
       render_dir = value();
 #if !defined(GAITSYNTH_WITH_RENDER)
@@ -114,83 +79,78 @@ int RunWholeBody(int argc, char** argv) {
       duration = ParseDouble("--duration", value());
       if (!(duration > 0.0 && duration <= 3600.0)) throw Error("--duration violates in (0, 3600] s");
     } else {
-      std::fprintf(stderr, "gaitsynth wholebody: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
+      return false;
     }
-  }
-  if (scenario_path.empty()) {
+    return true;
+  });
+  if (exit_code >= 0) return exit_code;
+  if (io.scenario.empty()) {
     std::fprintf(stderr, "gaitsynth wholebody: --scenario is required\n%s", kUsage);
     return 2;
   }
-  if (!golden_path.empty() && duration > 0.0) {
+  if (!push.golden.empty() && duration > 0.0) {
     throw Error("--write-golden violates no --duration (gaitsynth validate replays the scenario's duration)");
   }
 
   // inputs
-  const sim::Scenario scenario = sim::LoadScenario(scenario_path);
+  const sim::Scenario scenario = sim::LoadScenario(io.scenario);
   std::string config_text, config_origin;
-  const planner::PlannerOptions config = LoadWholeBodyConfig(config_path, &config_text, &config_origin);
-  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(model_arg));
+  const planner::PlannerOptions config = LoadWholeBodyConfig(io.config, &config_text, &config_origin);
+  const sim::ModelSource model = sim::LoadModelSource(sim::DefaultModelName(io.model));
   const Kmp kmp(model.model);
   sim::WholeBodySimOptions options;
-  options.model_path = robot_path;
+  options.model_path = wb.robot;
   options.oracle_state = oracle;
   options.duration = duration;
-  options.noise.enabled = noise;
-  if (noise_seed >= 0) options.noise.seed = static_cast<std::uint64_t>(noise_seed);
-  if (noise && !default_estimator) {
-    options.controller.estimator = wholebody::NoisySensorEstimatorOptions(options.controller.estimator);
-  }
-  options.compliance.enabled = compliance;
-  if (stiffness > 0.0) options.compliance.stiffness = stiffness;
-  if (!golden_path.empty() && (noise || compliance)) {
+  ApplyWholeBodyFlags(wb, &options);
+  if (!push.golden.empty() && (wb.noise || wb.compliance)) {
     throw Error("--write-golden violates no --noise / --compliance (gaitsynth validate replays the default model)");
   }
   sim::WholeBodySimulator simulator(sim::OptionsForScenario(config, scenario), kmp, options);
 
   double k_max = -1.0;
-  if (max_scale) {
+  if (push.max_scale) {
     k_max = simulator.MaxPushScale(scenario);
-    push_scale = k_max;
+    push.push_scale = k_max;
   }
-  const sim::WholeBodySimResult result = simulator.Run(scenario, push_scale);
+  const sim::WholeBodySimResult result = simulator.Run(scenario, push.push_scale);
 #if defined(GAITSYNTH_WITH_RENDER)
-  if (!render_dir.empty()) RenderWholeBodyRun(result, scenario, robot_path, render_dir);
+  if (!render_dir.empty()) RenderWholeBodyRun(result, scenario, wb.robot, render_dir);
 #endif
 
-  if (!out_dir.empty()) {
+  if (!io.out.empty()) {
     std::error_code ec;
-    std::filesystem::create_directories(out_dir, ec);
-    if (ec) throw Error(out_dir + ": cannot create the output folder: " + ec.message());
-    WriteFileAtomically(out_dir + "/timeseries.csv", sim::WholeBodySamplesCsv(result));
-    WriteFileAtomically(out_dir + "/steps.csv", sim::WholeBodyStepsCsv(result));
-    WriteFileAtomically(out_dir + "/steps.txt", sim::WholeBodyStepTable(result));
-    WriteFileAtomically(out_dir + "/summary.json",
-                        WholeBodyJson(result, scenario, config.robot.mass, model, config_origin, robot_path, k_max) +
+    std::filesystem::create_directories(io.out, ec);
+    if (ec) throw Error(io.out + ": cannot create the output folder: " + ec.message());
+    WriteFileAtomically(io.out + "/timeseries.csv", sim::WholeBodySamplesCsv(result));
+    WriteFileAtomically(io.out + "/steps.csv", sim::WholeBodyStepsCsv(result));
+    WriteFileAtomically(io.out + "/steps.txt", sim::WholeBodyStepTable(result));
+    WriteFileAtomically(io.out + "/summary.json",
+                        WholeBodyJson(result, scenario, config.robot.mass, model, config_origin, wb.robot, k_max) +
                             "\n");
   }
-  if (!golden_path.empty()) {
+  if (!push.golden.empty()) {
     sim::GoldenInfo info;
     info.scenario_text = sim::ScenarioToText(scenario);
-    info.scenario_origin = scenario_path;
+    info.scenario_origin = io.scenario;
     info.config_text = config_text;
     info.model = model.name;
     info.model_sha256 = model.sha256;
     info.command = command;
-    info.push_scale = push_scale;
+    info.push_scale = push.push_scale;
     info.simulator = "wholebody";
-    info.robot = robot_path;
-    info.robot_sha256 = Sha256OfFile(robot_path);
+    info.robot = wb.robot;
+    info.robot_sha256 = Sha256OfFile(wb.robot);
     info.oracle_state = oracle;
-    sim::WriteGolden(golden_path, info, sim::WholeBodyOutcome(result), sim::WholeBodyChannels(result, info.decimation));
+    sim::WriteGolden(push.golden, info, sim::WholeBodyOutcome(result), sim::WholeBodyChannels(result, info.decimation));
   }
-  if (json) {
-    std::printf("%s\n", WholeBodyJson(result, scenario, config.robot.mass, model, config_origin, robot_path, k_max)
+  if (io.json) {
+    std::printf("%s\n", WholeBodyJson(result, scenario, config.robot.mass, model, config_origin, wb.robot, k_max)
                             .c_str());
     return result.unstable ? 3 : 0;
   }
   std::printf("scenario %s (%s weights), model %s, config %s, robot %s, push scale %.4f%s\n", scenario.name.c_str(),
-              scenario.weights.c_str(), model.name.c_str(), config_origin.c_str(), robot_path.c_str(), push_scale,
+              scenario.weights.c_str(), model.name.c_str(), config_origin.c_str(), wb.robot.c_str(), push.push_scale,
               oracle ? ", oracle state" : "");
   std::printf("%s", sim::WholeBodyStepTable(result).c_str());
   PrintPushes(result, scenario, config.robot.mass);
@@ -205,8 +165,8 @@ int RunWholeBody(int argc, char** argv) {
               result.rms_swing_error, result.max_torque_ratio);
   std::printf("speed: %.1fx real time (%.2f s wall), controller tick median %.1f us, worst %.1f us\n",
               result.real_time_factor, result.wall_time, result.tick_median_us, result.tick_max_us);
-  if (max_scale) std::printf("max_push_scale = %.4f\n", k_max);
-  if (!out_dir.empty()) std::printf("outputs in %s/\n", out_dir.c_str());
+  if (push.max_scale) std::printf("max_push_scale = %.4f\n", k_max);
+  if (!io.out.empty()) std::printf("outputs in %s/\n", io.out.c_str());
   return result.unstable ? 3 : 0;
 }
 

@@ -2,6 +2,7 @@
 #include "wholebody_tool.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 
@@ -22,6 +23,17 @@ planner::PlannerOptions LoadWholeBodyConfig(const std::string& path, std::string
   *text = ReadFileToString(p);
   *origin = p;
   return config::ParsePlannerConfig(*text, p);
+}
+
+void ApplyWholeBodyFlags(const WholeBodyFlags& flags, sim::WholeBodySimOptions* options) {
+  options->noise.enabled = flags.noise;
+  if (flags.noise_seed >= 0) options->noise.seed = static_cast<std::uint64_t>(flags.noise_seed);
+  // the controller's estimator tuned for the noisy sensors (state_estimator.h), unless --default-estimator
+  if (flags.noise && !flags.default_estimator) {
+    options->controller.estimator = wholebody::NoisySensorEstimatorOptions(options->controller.estimator);
+  }
+  options->compliance.enabled = flags.compliance;
+  if (flags.stiffness > 0.0) options->compliance.stiffness = flags.stiffness;
 }
 
 namespace {

@@ -8,10 +8,10 @@
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/sim_io.h"
 #include "gaitsynth/sim/wholebody_sim.h"
+#include "sim_flags.h"
 
 namespace gaitsynth::tools {
 
-inline constexpr const char* kDefaultRobot = "sim/robots/comanplus/comanplus.xml";
 inline constexpr const char* kDefaultWholeBodyConfig = "artifacts/config/comanplus_wholebody.pbtxt";
 
 // `path` if given; else artifacts/config/comanplus_wholebody.pbtxt if it exists; else the built-in
@@ -25,6 +25,9 @@ std::string WholeBodyJson(const sim::WholeBodySimResult& result, const sim::Scen
                           double k_max);
 // The pushes as a text table (N, N s, m/s).
 void PrintPushes(const sim::WholeBodySimResult& result, const sim::Scenario& scenario, double mass);
+// Sets --noise (with the estimator tuned for it unless --default-estimator), --noise-seed, --compliance and
+// --stiffness on `options` (the robot file is the caller's).
+void ApplyWholeBodyFlags(const WholeBodyFlags& flags, sim::WholeBodySimOptions* options);
 
 }  // namespace gaitsynth::tools
 #endif  // GAITSYNTH_WITH_MUJOCO

@@ -81,6 +81,16 @@ planner::PlannerOptions WithSwingConvention(planner::PlannerOptions o, const std
 
 std::string Num(double v) { return FormatNumber(v, 10); }
 
+// The LIP's recovery rules: a fall leaves no verdict; with pushes the touchdown DCM offsets are compared too.
+const RecoveryRules<SimResult> kRecoveryRules{
+    [](const SimResult& r) { return r.fell; },
+    [](const SimResult& r) { return "fell (" + r.fall_reason + ") at t = " + Num(r.fall_time) + " s"; },
+    [](const SimResult&) -> std::string { return "the un-pushed run of the same scenario falls: no reference"; },
+    "the reference footsteps",
+    [](const RecoveryCriteria& rc, const SimStep& a, const SimStep& b) {
+      return std::max(std::abs(a.dcm_x - b.dcm_x), std::abs(a.dcm_w - b.dcm_w)) < rc.dcm_tolerance;
+    }};
+
 }  // namespace
 
 planner::PlannerOptions OptionsForScenario(const planner::PlannerOptions& base, const Scenario& scenario) {
@@ -114,7 +124,8 @@ Simulator::Simulator(const planner::PlannerOptions& options, const planner::Plan
       sim_options_(sim_options),
       capturability_(CapturabilityBounds::FromQcqp(physical.qcqp)),
       physical_qcqp_(physical.qcqp),
-      kmp_(kmp) {
+      kmp_(kmp),
+      recovery_(kRecoveryRules) {
   if (!(sim_options_.tick > 0.0 && sim_options_.tick <= 0.05)) {
     throw Error("sim.tick = " + Num(sim_options_.tick) + " violates in (0, 0.05]");
   }
@@ -125,6 +136,14 @@ Simulator::Simulator(const planner::PlannerOptions& options, const planner::Plan
 }
 
 Simulator::~Simulator() = default;
+
+SimResult Simulator::Run(const Scenario& scenario, double push_scale) {
+  return recovery_.Run(*this, scenario, push_scale, sim_options_.record);
+}
+
+double Simulator::MaxPushScale(const Scenario& scenario, double tolerance, double max_scale) {
+  return recovery_.MaxPushScale(*this, scenario, tolerance, max_scale);
+}
 
 SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, bool record) {
   const Scenario sc = ScalePushes(scenario_in, push_scale);
@@ -316,59 +335,6 @@ SimResult Simulator::RunOnce(const Scenario& scenario_in, double push_scale, boo
   }
   r.injected = injector.injected();
   return r;
-}
-
-void Simulator::Judge(const Scenario& scenario, SimResult* run) {
-  const RecoveryCriteria& rc = scenario.recovery;
-  bool any_force = false;
-  for (const Push& p : scenario.pushes) any_force |= (p.force_x != 0.0 || p.force_y != 0.0);
-  any_force &= run->push_scale != 0.0;
-  run->recovered = false;
-  if (run->fell) {
-    run->recovery_note = "fell (" + run->fall_reason + ") at t = " + Num(run->fall_time) + " s";
-    return;
-  }
-  if (!any_force) {
-    // without pushes: every foothold on the plan (eq. 9)
-    const RecoveryVerdict v = JudgeAgainstPlan(run->steps, rc.footstep_tolerance);
-    ApplyVerdict(v, run, "no push: largest foothold deviation from the plan " + Num(v.max_footstep_error) + " m");
-    return;
-  }
-  // with pushes: against the un-pushed run of the same scenario (cached), footholds and touchdown DCM offsets
-  Scenario unpushed = scenario;
-  unpushed.pushes.clear();
-  const std::string key = ScenarioToText(unpushed);
-  if (!have_reference_ || key != reference_key_) {
-    reference_ = RunOnce(unpushed, 0.0, false);
-    reference_key_ = key;
-    have_reference_ = true;
-  }
-  if (reference_.fell) {
-    run->recovery_note = "the un-pushed run of the same scenario falls: no reference";
-    return;
-  }
-  const RecoveryVerdict v = JudgeAgainstReference(
-      run->steps, reference_.steps, run->last_push_step, rc.within_steps, rc.footstep_tolerance,
-      "the reference footsteps", [&rc](const SimStep& a, const SimStep& b) {
-        return std::max(std::abs(a.dcm_x - b.dcm_x), std::abs(a.dcm_w - b.dcm_w)) < rc.dcm_tolerance;
-      });
-  ApplyVerdict(v, run);
-}
-
-SimResult Simulator::Run(const Scenario& scenario, double push_scale) {
-  SimResult r = RunOnce(scenario, push_scale, sim_options_.record);
-  Judge(scenario, &r);
-  return r;
-}
-
-double Simulator::MaxPushScale(const Scenario& scenario, double tolerance, double max_scale) {
-  return LargestRecoveredScale(
-      [&](double k) {
-        SimResult r = RunOnce(scenario, k, false);
-        Judge(scenario, &r);
-        return r.recovered;
-      },
-      tolerance, max_scale);
 }
 
 std::string StepTable(const SimResult& r) {

@@ -51,6 +51,17 @@ Eigen::Vector2d PushAt(const Scenario& s, double t) {
 
 double Rms(double sum_sq, int n) { return n > 0 ? std::sqrt(sum_sq / n) : 0.0; }
 
+// The whole-body recovery rules: a fall or an instability leaves no verdict; with pushes footholds only, the
+// touchdown DCM of the multibody is not compared (simulator.h's rule without its DCM part).
+const RecoveryRules<WholeBodySimResult> kRecoveryRules{
+    [](const WholeBodySimResult& r) { return r.fell || r.unstable; },
+    [](const WholeBodySimResult& r) { return r.message; },
+    [](const WholeBodySimResult& r) {
+      return "the un-pushed run of the same scenario failed (" + r.message + "): no reference";
+    },
+    "the un-pushed run's footholds",
+    [](const RecoveryCriteria&, const WholeBodyStep&, const WholeBodyStep&) { return true; }};
+
 }  // namespace
 
 void ReadSensors(const wholebody::RobotModel& rm, const mjData_* d, double t,
@@ -114,7 +125,7 @@ struct WholeBodySimulator::Physics {
 
 WholeBodySimulator::WholeBodySimulator(const planner::PlannerOptions& options, const Kmp& kmp,
                                        const WholeBodySimOptions& sim)
-    : options_(options), sim_(sim) {
+    : options_(options), sim_(sim), recovery_(kRecoveryRules) {
   std::string error;
   if (!sim_.Validate(&error)) throw Error(error);
   // the oracle-state option reaches the controller's estimator (EstimatorOptions::oracle)
@@ -518,55 +529,12 @@ WholeBodySimResult WholeBodySimulator::RunOnce(const Scenario& scenario_in, doub
   return r;
 }
 
-void WholeBodySimulator::Judge(const Scenario& scenario, WholeBodySimResult* run) {
-  const RecoveryCriteria& rc = scenario.recovery;
-  bool any_force = false;
-  for (const Push& p : scenario.pushes) any_force |= (p.force_x != 0.0 || p.force_y != 0.0);
-  any_force &= run->push_scale != 0.0;
-  run->recovered = false;
-  if (run->fell || run->unstable) {
-    run->recovery_note = run->message;
-    return;
-  }
-  if (!any_force) {
-    const RecoveryVerdict v = JudgeAgainstPlan(run->steps, rc.footstep_tolerance);
-    ApplyVerdict(v, run, "no push: largest foothold deviation from the plan " + Num(v.max_footstep_error) + " m");
-    return;
-  }
-  Scenario unpushed = scenario;
-  unpushed.pushes.clear();
-  const std::string key = ScenarioToText(unpushed);
-  if (!have_reference_ || key != reference_key_) {
-    reference_ = RunOnce(unpushed, 0.0, false);
-    reference_key_ = key;
-    have_reference_ = true;
-  }
-  if (reference_.fell || reference_.unstable) {
-    run->recovery_note = "the un-pushed run of the same scenario failed (" + reference_.message + "): no reference";
-    return;
-  }
-  // footholds only: the touchdown DCM of the multibody is not compared (simulator.h's rule without its DCM part)
-  const RecoveryVerdict v =
-      JudgeAgainstReference(run->steps, reference_.steps, run->last_push_step, rc.within_steps,
-                            rc.footstep_tolerance, "the un-pushed run's footholds",
-                            [](const WholeBodyStep&, const WholeBodyStep&) { return true; });
-  ApplyVerdict(v, run);
-}
-
 WholeBodySimResult WholeBodySimulator::Run(const Scenario& scenario, double push_scale) {
-  WholeBodySimResult r = RunOnce(scenario, push_scale, sim_.record);
-  Judge(scenario, &r);
-  return r;
+  return recovery_.Run(*this, scenario, push_scale, sim_.record);
 }
 
 double WholeBodySimulator::MaxPushScale(const Scenario& scenario, double tolerance, double max_scale) {
-  return LargestRecoveredScale(
-      [&](double k) {
-        WholeBodySimResult r = RunOnce(scenario, k, false);
-        Judge(scenario, &r);
-        return r.recovered;
-      },
-      tolerance, max_scale);
+  return recovery_.MaxPushScale(*this, scenario, tolerance, max_scale);
 }
 
 std::string WholeBodyStepTable(const WholeBodySimResult& r) {

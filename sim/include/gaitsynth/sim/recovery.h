@@ -1,7 +1,7 @@
 #pragma once
 
 // The recovery verdict shared by the LIP and the whole-body simulators (simulator.h, wholebody_sim.h:
-// "Recovery") and their largest-recoverable-scale bisection.
+// "Recovery"), their largest-recoverable-scale bisection and their cached un-pushed reference run.
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -10,6 +10,7 @@
 
 #include "gaitsynth/core/error.h"
 #include "gaitsynth/core/format.h"
+#include "gaitsynth/sim/scenario.h"
 
 namespace gaitsynth::sim {
 
@@ -103,5 +104,93 @@ inline double LargestRecoveredScale(const std::function<bool(double)>& recovered
   }
   return lo;
 }
+
+// A simulator's own part of its recovery judgement (RecoveryJudge): which runs failed (no verdict), the notes of a
+// failed run and of a failed un-pushed reference, how the verdict names the reference and what it compares per
+// step beyond the footholds (JudgeAgainstReference's `also`, with the scenario's criteria).
+template <class Result>
+struct RecoveryRules {
+  using Step = typename decltype(Result::steps)::value_type;
+  bool (*failed)(const Result& run);
+  std::string (*failed_note)(const Result& run);
+  std::string (*reference_failed_note)(const Result& reference);
+  const char* what;
+  bool (*also)(const RecoveryCriteria& criteria, const Step& run, const Step& reference);
+};
+
+// The judged runs of a simulator (Simulator, WholeBodySimulator) under its RecoveryRules: `sim.RunOnce(scenario,
+// push_scale, record)` gives the raw run; the un-pushed run of the last scenario judged with pushes is cached by the
+// scenario's text (ScenarioToText), so bisections and sweeps over one scenario run it once.
+template <class Result>
+class RecoveryJudge {
+ public:
+  explicit RecoveryJudge(const RecoveryRules<Result>& rules) : rules_(rules) {}
+
+  // The run of `scenario` with its forces times push_scale, judged.
+  template <class Sim>
+  Result Run(Sim& sim, const Scenario& scenario, double push_scale, bool record) {
+    Result r = sim.RunOnce(scenario, push_scale, record);
+    Judge(sim, scenario, &r);
+    return r;
+  }
+
+  // Largest scale in [0, max_scale] whose judged run (not recorded) recovers (LargestRecoveredScale).
+  template <class Sim>
+  double MaxPushScale(Sim& sim, const Scenario& scenario, double tolerance, double max_scale) {
+    return LargestRecoveredScale([&](double k) { return Run(sim, scenario, k, false).recovered; }, tolerance,
+                                 max_scale);
+  }
+
+  // The un-pushed run the last judgement with pushes compared with.
+  const Result& reference_run() const noexcept { return reference_; }
+
+ private:
+  // Writes the verdict into `run` of `scenario` (ApplyVerdict): not recovered if it failed; without pushes (or at
+  // scale 0) every foothold on the plan (JudgeAgainstPlan); with pushes against the un-pushed run of the same
+  // scenario, not recovered if that failed too.
+  template <class Sim>
+  void Judge(Sim& sim, const Scenario& scenario, Result* run) {
+    const RecoveryCriteria& rc = scenario.recovery;
+    bool any_force = false;
+    for (const Push& p : scenario.pushes) any_force |= (p.force_x != 0.0 || p.force_y != 0.0);
+    any_force &= run->push_scale != 0.0;
+    run->recovered = false;
+    if (rules_.failed(*run)) {
+      run->recovery_note = rules_.failed_note(*run);
+      return;
+    }
+    if (!any_force) {
+      // without pushes: every foothold on the plan (eq. 9)
+      const RecoveryVerdict v = JudgeAgainstPlan(run->steps, rc.footstep_tolerance);
+      ApplyVerdict(v, run,
+                   "no push: largest foothold deviation from the plan " + FormatNumber(v.max_footstep_error, 10) +
+                       " m");
+      return;
+    }
+    // with pushes: against the un-pushed run of the same scenario (cached)
+    Scenario unpushed = scenario;
+    unpushed.pushes.clear();
+    const std::string key = ScenarioToText(unpushed);
+    if (!have_reference_ || key != reference_key_) {
+      reference_ = sim.RunOnce(unpushed, 0.0, false);
+      reference_key_ = key;
+      have_reference_ = true;
+    }
+    if (rules_.failed(reference_)) {
+      run->recovery_note = rules_.reference_failed_note(reference_);
+      return;
+    }
+    using Step = typename RecoveryRules<Result>::Step;
+    const RecoveryVerdict v = JudgeAgainstReference(
+        run->steps, reference_.steps, run->last_push_step, rc.within_steps, rc.footstep_tolerance, rules_.what,
+        [&](const Step& a, const Step& b) { return rules_.also(rc, a, b); });
+    ApplyVerdict(v, run);
+  }
+
+  RecoveryRules<Result> rules_;
+  bool have_reference_ = false;
+  std::string reference_key_;
+  Result reference_;
+};
 
 }  // namespace gaitsynth::sim

@@ -9,6 +9,7 @@
 #include "gaitsynth/kmp/swing_quality.h"
 #include "gaitsynth/planner/planner.h"
 #include "gaitsynth/sim/capturability.h"
+#include "gaitsynth/sim/recovery.h"
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/sensor_faults.h"
 
@@ -130,12 +131,10 @@ class Simulator {
 
   const CapturabilityAnalysis& capturability() const noexcept { return capturability_; }
   // The un-pushed run the last recovery judgement compared with.
-  const SimResult& reference_run() const noexcept { return reference_; }
+  const SimResult& reference_run() const noexcept { return recovery_.reference_run(); }
   const planner::PlannerOptions& options() const noexcept { return options_; }
 
  private:
-  void Judge(const Scenario& scenario, SimResult* run);
-
   planner::PlannerOptions options_;
   SimulatorOptions sim_options_;
   CapturabilityAnalysis capturability_;
@@ -143,9 +142,7 @@ class Simulator {
   const Kmp& kmp_;
   std::unique_ptr<planner::Planner> planner_;
   double omega_ = 1.0;
-  bool have_reference_ = false;
-  std::string reference_key_;
-  SimResult reference_;
+  RecoveryJudge<SimResult> recovery_;  // Run, MaxPushScale and the cached un-pushed run
 };
 
 // Per-step table like the paper's Tables I and III (index 1-based, support leg, s_x, s_y, |s_y|, T).

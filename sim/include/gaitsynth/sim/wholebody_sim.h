@@ -7,6 +7,7 @@
 #include "gaitsynth/config/planner_options.h"
 #include "gaitsynth/kmp/kmp.h"
 #include "gaitsynth/planner/planner.h"
+#include "gaitsynth/sim/recovery.h"
 #include "gaitsynth/sim/scenario.h"
 #include "gaitsynth/sim/wholebody_compliance.h"
 #include "gaitsynth/sim/wholebody_sensor_noise.h"
@@ -166,19 +167,16 @@ class WholeBodySimulator {
   double MaxPushScale(const Scenario& scenario, double tolerance = 0.01, double max_scale = 4.0);
 
   const wholebody::WholeBodyController& controller() const noexcept { return *controller_; }
-  const WholeBodySimResult& reference_run() const noexcept { return reference_; }
+  const WholeBodySimResult& reference_run() const noexcept { return recovery_.reference_run(); }
 
  private:
   struct Physics;
-  void Judge(const Scenario& scenario, WholeBodySimResult* run);
 
   planner::PlannerOptions options_;
   WholeBodySimOptions sim_;
   std::unique_ptr<wholebody::WholeBodyController> controller_;
   std::unique_ptr<Physics> physics_;
-  bool have_reference_ = false;
-  std::string reference_key_;
-  WholeBodySimResult reference_;
+  RecoveryJudge<WholeBodySimResult> recovery_;  // Run, MaxPushScale and the cached un-pushed run
 };
 
 // The sensor readings of a MuJoCo state (mjData::sensordata of `model`'s sensors, by RobotModel's addresses) at
