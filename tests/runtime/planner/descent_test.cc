@@ -182,7 +182,9 @@ TEST(EarliestDescent, IsTheFirstFeasibleDurationOnItsGrids) {
     }
     // no earlier point of the 4 ms grid is feasible, nor the 1 ms point before it
     for (double t = 0.02; t < tau - 1e-12; t += 4e-3) EXPECT_FALSE(feasible(t)) << k << " at " << t;
-    if (tau > 0.02 + 1e-12 && tau < 0.4) EXPECT_FALSE(feasible(tau - 1e-3)) << k;
+    if (tau > 0.02 + 1e-12 && tau < 0.4) {
+      EXPECT_FALSE(feasible(tau - 1e-3)) << k;
+    }
   }
 }
 
