@@ -351,40 +351,29 @@ TEST_F(SimulatorTest, CaptureAwareSec5aRecoversMoreAndKeepsTheStepDirections) {
 // paper hold at that scale, and re-solving every tick reaches 0.72.
 TEST_F(SimulatorTest, CaptureAwareWithPushAnticipationMeetsTheSec5aTargetAtSecVPeriod) {
   const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
-  const planner::PlannerOptions o = OptionsForScenario(Anticipating(CaptureAware(config_, 0.05), 0.1), s);
-  Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
-  const double k = sim.MaxPushScale(s, 0.005);
-  std::printf("Sec. V.A largest recoverable scale, capture-aware + anticipation at 0.05 s: %.4f\n", k);
-  EXPECT_GE(k, 0.70);
-  EXPECT_LT(k, 0.740);
-  const SimResult r = sim.Run(s, k);
-  EXPECT_FALSE(r.fell);
-  EXPECT_TRUE(r.recovered) << r.recovery_note;
-  ExpectSec5aStepDirections(r);
-  EXPECT_FALSE(sim.Run(s, k + 0.02).recovered);
+  // without and with the late re-timing of the swing (planner.retime_on_capture_loss): measured 0.7070 / 0.7109
+  for (bool retime : {false, true}) {
+    planner::PlannerOptions c = Anticipating(CaptureAware(config_, 0.05), 0.1);
+    c.planner.retime_on_capture_loss = retime;
+    const planner::PlannerOptions o = OptionsForScenario(c, s);
+    Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
+    const double k = sim.MaxPushScale(s, 0.005);
+    std::printf("Sec. V.A largest recoverable scale, capture-aware + anticipation%s at 0.05 s: %.4f\n",
+                retime ? " + late re-timing" : "", k);
+    EXPECT_GE(k, 0.70);
+    EXPECT_LT(k, 0.740);
+    const SimResult r = sim.Run(s, k);
+    EXPECT_FALSE(r.fell);
+    EXPECT_TRUE(r.recovered) << r.recovery_note;
+    ExpectSec5aStepDirections(r);
+    EXPECT_FALSE(sim.Run(s, k + 0.02).recovered);
+  }
   // every tick
   const planner::PlannerOptions e = OptionsForScenario(Anticipating(CaptureAware(config_, 0.002), 0.1), s);
   const double k_every = Simulator(e, e, kmp_, model_.conventions.swing_convention).MaxPushScale(s, 0.005);
   std::printf("... every tick: %.4f\n", k_every);
   EXPECT_GE(k_every, 0.72);
   EXPECT_LT(k_every, 0.740);
-}
-
-// The late re-timing of the swing (planner.retime_on_capture_loss) on top: the Sec. V.A target still holds (measured
-// 0.7109 against 0.7070 without), with the step directions of Sec. V.A
-TEST_F(SimulatorTest, LateRetimingKeepsTheSec5aTarget) {
-  const Scenario s = LoadScenario(kDir + "sec5a_push_recovery.pbtxt");
-  planner::PlannerOptions c = Anticipating(CaptureAware(config_, 0.05), 0.1);
-  c.planner.retime_on_capture_loss = true;
-  const planner::PlannerOptions o = OptionsForScenario(c, s);
-  Simulator sim(o, o, kmp_, model_.conventions.swing_convention);
-  const double k = sim.MaxPushScale(s, 0.005);
-  std::printf("Sec. V.A largest recoverable scale, + late re-timing: %.4f\n", k);
-  EXPECT_GE(k, 0.70);
-  EXPECT_LT(k, 0.740);
-  const SimResult r = sim.Run(s, k);
-  EXPECT_TRUE(r.recovered) << r.recovery_note;
-  ExpectSec5aStepDirections(r);
 }
 
 }  // namespace

@@ -144,16 +144,23 @@ struct Fig9Cells {
   SweepResult Run(const planner::PlannerOptions& config) const {
     return RunSweep(base, config, kmp, model.conventions.swing_convention, o);
   }
+  // the shipped config with the capture-aware QCQP every qcqp_period_s, push anticipation h (0: off) and the late
+  // re-timing of the swing (docs/capture_aware.md)
+  planner::PlannerOptions CaptureAware(double qcqp_period_s, double h, bool retime) const {
+    planner::PlannerOptions c = today;
+    c.qcqp.capture_constraint = true;
+    c.planner.qcqp_period_s = qcqp_period_s;
+    c.planner.push_anticipation_s = h;
+    c.planner.retime_on_capture_loss = retime;
+    return c;
+  }
 };
 
 TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
   const Fig9Cells cells;
   const SweepOptions& o = cells.o;
-  planner::PlannerOptions capture = cells.today;
-  capture.qcqp.capture_constraint = true;
-  capture.planner.qcqp_period_s = 0.002;
   const SweepResult a = cells.Run(cells.today);
-  const SweepResult b = cells.Run(capture);
+  const SweepResult b = cells.Run(cells.CaptureAware(0.002, 0.0, false));
   ASSERT_EQ(a.points.size(), 16u);
   ASSERT_EQ(b.points.size(), 16u);
   const Strategy s = Strategy::kAnkleStepping;
@@ -179,11 +186,8 @@ TEST(Sweep, CaptureAwareModeEveryTickRaisesTheRatiosToTheCapturabilityBound) {
 TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
   const Fig9Cells cells;
   const SweepOptions& o = cells.o;
-  planner::PlannerOptions anticipating = cells.today;
-  anticipating.qcqp.capture_constraint = true;
-  anticipating.planner.push_anticipation_s = 0.1;
   const SweepResult a = cells.Run(cells.today);
-  const SweepResult b = cells.Run(anticipating);
+  const SweepResult b = cells.Run(cells.CaptureAware(0.05, 0.1, false));
   ASSERT_EQ(b.points.size(), 16u);
   const Strategy s = Strategy::kAnkleStepping;
   std::printf("ratio tolerated / bound, capture-aware + anticipation at 0.05 s: median %.3f worst %.3f\n",
@@ -203,13 +207,8 @@ TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
 TEST(Sweep, LateRetimingRaisesTheApexCellsTheKeptTouchdownLimited) {
   const Fig9Cells cells;
   const SweepOptions& o = cells.o;
-  planner::PlannerOptions anticipating = cells.today;
-  anticipating.qcqp.capture_constraint = true;
-  anticipating.planner.push_anticipation_s = 0.1;
-  planner::PlannerOptions retiming = anticipating;
-  retiming.planner.retime_on_capture_loss = true;
-  const SweepResult a = cells.Run(anticipating);
-  const SweepResult b = cells.Run(retiming);
+  const SweepResult a = cells.Run(cells.CaptureAware(0.05, 0.1, false));
+  const SweepResult b = cells.Run(cells.CaptureAware(0.05, 0.1, true));
   ASSERT_EQ(b.points.size(), 16u);
   const Strategy s = Strategy::kAnkleStepping;
   std::printf("ratio tolerated / bound, + late re-timing: median %.3f worst %.3f (without: %.3f / %.3f)\n",
