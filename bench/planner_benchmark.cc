@@ -51,6 +51,7 @@ double Percentile(std::vector<double> v, double q) {
 struct TickTimes {
   std::vector<double> all, solve, replan, retime, plain;
   int restarts = 0;
+  int retime_attempts = 0;  // PlannerOutput::num_retime_attempts at the end (re-timed or not)
 };
 template <class Kick, class Force>
 void RunTicks(Planner& planner, int ticks, Kick kick, Force force, TickTimes* r) {
@@ -92,6 +93,7 @@ void RunTicks(Planner& planner, int ticks, Kick kick, Force force, TickTimes* r)
       ++r->restarts;
       continue;
     }
+    r->retime_attempts = out.num_retime_attempts;
     cop = out.cop_reference;
     const Eigen::Vector2d a = force(t, out);
     for (int i = 0; i < 2; ++i) {
@@ -175,6 +177,7 @@ void BM_PlannerRetimeTick(benchmark::State& state) {
   state.counters["p99_us"] = Percentile(r.all, 0.99);
   state.counters["worst_us"] = Worst(r.all);
   state.counters["retime_ticks"] = static_cast<double>(r.retime.size());
+  state.counters["retime_attempts"] = r.retime_attempts;
   state.counters["retime_median_us"] = Percentile(r.retime, 0.5);
   state.counters["retime_worst_us"] = Worst(r.retime);
   state.counters["solve_median_us"] = Percentile(r.solve, 0.5);

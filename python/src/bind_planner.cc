@@ -39,7 +39,7 @@ void BindPlanner(py::module_& m) {
       // push anticipation (LoopOptions.push_anticipation_s): the estimated external acceleration f/m (world, m/s^2)
       .GS_RO(push_acceleration).GS_RO(push_acceleration_at_solve).GS_RO(push_threshold)
       // late re-timing (LoopOptions.retime_on_capture_loss): this tick re-timed the swing / it follows the descent
-      .GS_RO(swing_retimed).GS_RO(swing_descending).GS_RO(num_retimes)
+      .GS_RO(swing_retimed).GS_RO(swing_descending).GS_RO(num_retimes).GS_RO(num_retime_attempts)
       // sensor faults (SensorFaultOptions): bits of this tick / since reset, their names, the CoM actually used
       .GS_RO(faults).GS_RO(faults_seen).GS_RO(com_predicted).GS_RO(prediction_age_s).GS_RO(com_position_used)
       .GS_RO(com_velocity_used)

@@ -287,6 +287,7 @@ void Planner::Reset(double t0) noexcept {
   swing_v_W_.setZero();
   committed_ = false;
   descending_ = false;
+  retime_tried_at_ = -INFINITY;
   out_ = PlannerOutput();
   out_.swing_status = KmpStatus::kOk;
   FillOutput(t0, 0.0);
@@ -578,6 +579,7 @@ void Planner::SwitchStep(double t) noexcept {
   swing_v_W_.setZero();
   committed_ = false;
   descending_ = false;
+  retime_tried_at_ = -INFINITY;
 }
 
 bool Planner::PastApex(double t_e) const noexcept {
@@ -644,6 +646,10 @@ void Planner::RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept {
       !PastApex(t_e) || !(violation > safety_.retime_min_improvement)) {
     return;
   }
+  // after an attempt that found nothing, again only once the violation has grown by the threshold (else, in a state
+  // no descent helps, every solve would re-run the candidates: with a solve every tick, every tick)
+  if (violation < retime_tried_at_ + safety_.retime_min_improvement) return;
+  ++out_.num_retime_attempts;
   // the foot's state now on the KMP (the commanded one is a tick old), its acceleration by a 1 ms difference
   Eigen::Vector3d p0 = swing_p_W_, v0 = swing_v_W_, a0 = Eigen::Vector3d::Zero(), p_K, v_K, p_b, v_b;
   constexpr double kDifference = 1e-3;  // s
@@ -667,53 +673,59 @@ void Planner::RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept {
   const bool left = s.support_leg == SupportLeg::kLeft;
   const Eigen::Vector2d v_lo(o.sdot_x_min, left ? o.sdot_y_min : -o.sdot_y_max);
   const Eigen::Vector2d v_hi(o.sdot_x_max, left ? o.sdot_y_max : -o.sdot_y_min);
-  // the QCQP once per candidate touchdown t_e + tau between the earliest and the kept one (a later touchdown reaches
-  // farther): the step may end from that touchdown on, the landing within what that descent can reach; the best
-  // by capture violation, then cost
+  // the QCQP once per candidate: touchdown t_e + tau between the earliest and the kept one (a later one reaches
+  // farther) and horizontal profile (descent.h: flatten 0 = minimum-jerk .. 1 = flattest; the vertical one is always
+  // minimum-jerk): the step may end from that touchdown on, the landing within what that descent can reach. The best
+  // by capture violation, then cost, among those whose descent to their landing passes the exact check
   qcqp::QcqpSolution best_x;
   qcqp::QcqpSummary best_m;
   double best_tau = NAN;
-  const int n = std::max(safety_.retime_candidates, 1);
+  SwingDescent best_q;
+  const int n = std::max(safety_.retime_candidates, 1), n_profiles = std::max(safety_.retime_profiles, 1);
   for (int k = 0; k < n; ++k) {
     const double tau = tau_min + (t_rem - tau_min) * k / n;
-    Eigen::Vector2d reach_lo, reach_hi;
-    if (!ReachableLandings(p0, v0, a0, tau, v_lo, v_hi, safety_.retime_max_acceleration, &reach_lo, &reach_hi)) {
-      continue;
+    for (int j = 0; j < n_profiles; ++j) {
+      const double f = n_profiles > 1 ? static_cast<double>(j) / (n_profiles - 1) : 0.0;
+      const Eigen::Vector3d flatten(f, f, 0.0);
+      Eigen::Vector2d reach_lo, reach_hi;
+      if (!ReachableLandings(p0, v0, a0, tau, flatten.head<2>(), v_lo, v_hi, safety_.retime_max_acceleration,
+                             &reach_lo, &reach_hi)) {
+        continue;
+      }
+      qcqp::QcqpState c = s;
+      c.step_box = true;
+      c.s_x_lo = reach_lo.x() - d_.x(), c.s_x_hi = reach_hi.x() - d_.x();
+      c.s_y_lo = reach_lo.y() - d_.y(), c.s_y_hi = reach_hi.y() - d_.y();
+      c.T_lo = t_e + tau;
+      qcqp::QcqpSolution x;
+      qcqp::QcqpSummary m;
+      solver_.Solve(c, &x, &m);
+      if (!Usable(x) || !m.usable) continue;
+      const bool better = std::isnan(best_tau) || m.capture_violation < best_m.capture_violation - 1e-9 ||
+                          (m.capture_violation <= best_m.capture_violation + 1e-9 && m.cost < best_m.cost);
+      if (!better) continue;
+      // the descent to that landing at rest stays within the limits (its exact extremes)
+      const SwingDescent q =
+          SwingDescent::Make(p0, v0, a0, Eigen::Vector3d(d_.x() + x.s_x, d_.y() + x.s_y, 0.0), tau, flatten);
+      const SwingDescent::Extremes e = q.ComputeExtremes();
+      const bool within = e.min_z >= -1e-9 && e.max_abs_acceleration.maxCoeff() <= safety_.retime_max_acceleration &&
+                          e.max_velocity.x() <= v_hi.x() && e.min_velocity.x() >= v_lo.x() &&
+                          e.max_velocity.y() <= v_hi.y() && e.min_velocity.y() >= v_lo.y();
+      if (within) best_x = x, best_m = m, best_tau = tau, best_q = q;
     }
-    qcqp::QcqpState c = s;
-    c.step_box = true;
-    c.s_x_lo = reach_lo.x() - d_.x(), c.s_x_hi = reach_hi.x() - d_.x();
-    c.s_y_lo = reach_lo.y() - d_.y(), c.s_y_hi = reach_hi.y() - d_.y();
-    c.T_lo = t_e + tau;
-    qcqp::QcqpSolution x;
-    qcqp::QcqpSummary m;
-    solver_.Solve(c, &x, &m);
-    if (!Usable(x) || !m.usable) continue;
-    const bool better = std::isnan(best_tau) || m.capture_violation < best_m.capture_violation - 1e-9 ||
-                        (m.capture_violation <= best_m.capture_violation + 1e-9 && m.cost < best_m.cost);
-    if (better) best_x = x, best_m = m, best_tau = tau;
   }
-  bool take = !std::isnan(best_tau) && best_m.capture_violation < violation - safety_.retime_min_improvement;
-  QuinticDescent q;
-  if (take) {
-    // the descent to that landing at rest stays within the limits (exact extremes of the quintic)
-    const Eigen::Vector3d landing(d_.x() + best_x.s_x, d_.y() + best_x.s_y, 0.0);
-    q = QuinticDescent::Make(p0, v0, a0, landing, best_tau);
-    const QuinticDescent::Extremes e = q.ComputeExtremes();
-    take = e.min_z >= -1e-9 && e.max_abs_acceleration.maxCoeff() <= safety_.retime_max_acceleration &&
-           e.max_velocity.x() <= v_hi.x() && e.min_velocity.x() >= v_lo.x() && e.max_velocity.y() <= v_hi.y() &&
-           e.min_velocity.y() >= v_lo.y();
-  }
+  const bool take = !std::isnan(best_tau) && best_m.capture_violation < violation - safety_.retime_min_improvement;
   // the solver's warm start: the solution in use
   if (!take) {
     solver_.SetWarmStart(solution_, s.support_leg, t_e);
+    retime_tried_at_ = violation;
     return;
   }
   solver_.SetWarmStart(best_x, s.support_leg, t_e);
   solution_ = best_x;
   out_.qcqp_summary = best_m;
   descending_ = true;
-  descent_ = q;
+  descent_ = best_q;
   descent_start_ = t_e;
   touchdown_ = t_e + best_tau;
   planned_landing_ = Eigen::Vector2d(d_.x() + best_x.s_x, d_.y() + best_x.s_y);

@@ -176,13 +176,17 @@ struct SwingSafetyOptions {
   // T >= the touchdown. At most retime_candidates extra solves in that tick, none once the swing descends.
   // m/s^2 per axis: issue 12's swings peak at <= 40 m/s^2 (the nominal one at ~15)
   double retime_max_acceleration = 30.0;
+  // horizontal descent profiles tried per candidate touchdown, flatten = j / (retime_profiles - 1) (descent.h
+  // SwingDescent: 0 minimum-jerk, 1 the flattest, 36 % farther within the same peak speed, 3x its peak jerk); the
+  // vertical one is always minimum-jerk
+  int retime_profiles = 3;
   // m of capture violation. A smaller violation the kept swing still recovers by adapting its landing: measured on
   // Fig. 9 (capture + anticipation), 0.001-0.01 m re-timed the 45 deg apex push below what the kept swing tolerated
   // (347 -> 343 N), 0.02 the 90 deg one (280 -> 278 N); 0.03 leaves no cell below it; 0.05 loses the 0 deg gain
   double retime_min_improvement = 0.03;
   // candidate touchdowns, evenly from the earliest descent's to (not including) the kept one: a later one reaches
   // farther (measured on Fig. 9: 4 / 8 / 16 give the same median and worst cell, 8 the best 180/225 deg mid-swing)
-  int retime_candidates = 8;
+  int retime_candidates = 6;
 };
 
 struct PlannerOutput {
@@ -242,6 +246,7 @@ struct PlannerOutput {
   int num_discarded_solves = 0;     // QCQP results that were unusable (non-finite, T <= 0): the previous kept
   int num_ground_clamps = 0;        // ticks with swing_ground_clamped (should stay ~0)
   int num_retimes = 0;              // swings re-timed (SwingSafetyOptions::retime_on_capture_loss)
+  int num_retime_attempts = 0;      // solves that tried the re-timing's candidates (re-timed or not)
   double max_ground_clamp_depth = 0.0;  // m, the deepest commanded z that was lifted to 0
   std::array<int, kNumSensorFaults> fault_ticks{};  // ticks with bit i of `faults` set
   int num_faulted_ticks = 0;        // ticks with any fault
@@ -362,7 +367,9 @@ class Planner {
   double blend_start_ = 0.0;  // t_e of the commit
   Eigen::Vector3d landing_correction_ = Eigen::Vector3d::Zero();  // world, blended in after the commit
   bool descending_ = false;   // the swing follows descent_ from t_e = descent_start_ (retime_on_capture_loss)
-  QuinticDescent descent_;
+  // the capture violation of this swing's last attempt that did not re-time (-inf: none; set by Reset, SwitchStep)
+  double retime_tried_at_ = 0.0;
+  SwingDescent descent_;
   double descent_start_ = 0.0;
 
   // sensor faults (SensorFaultOptions, FilterInput): the CoM estimate used at t_last_ (world), the CoP applied
