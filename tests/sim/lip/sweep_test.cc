@@ -201,9 +201,9 @@ TEST(Sweep, PushAnticipationRaisesTheMedianRatioAboveTheTarget) {
 }
 
 // ... and with the late re-timing of the swing (planner.retime_on_capture_loss): the apex cells that the kept
-// touchdown limited rise (270 deg 0.595 -> 0.988, 315 deg 0.595 -> 0.916, 180/225 deg 0.86/0.84 -> 0.96, 0 deg
-// 0.710 -> 0.787), no cell falls; the worst cell is now the forward push at the apex (0 deg, 0.787), where the
-// descent within Table V's 1.5 m/s reaches 0.17 m where the bound's controller lands at 0.2 m (docs/capture_aware.md)
+// touchdown limited rise (270 deg 0.595 -> 0.988, 315 deg 0.595 -> 0.916, 180/225 deg 0.86/0.84 -> 0.99, 0 deg
+// 0.710 -> 0.866), no cell falls: both Fig. 9 targets (median >= 0.95, worst cell >= 0.85) are met. The worst cell is
+// the forward push at the apex (0 deg), where the foot's speed limits the landing (docs/capture_aware.md)
 TEST(Sweep, LateRetimingRaisesTheApexCellsTheKeptTouchdownLimited) {
   const Fig9Cells cells;
   const SweepOptions& o = cells.o;
@@ -213,10 +213,10 @@ TEST(Sweep, LateRetimingRaisesTheApexCellsTheKeptTouchdownLimited) {
   const Strategy s = Strategy::kAnkleStepping;
   std::printf("ratio tolerated / bound, + late re-timing: median %.3f worst %.3f (without: %.3f / %.3f)\n",
               b.MedianRatio(s), b.WorstRatio(s), a.MedianRatio(s), a.WorstRatio(s));
+  // the targets; measured 0.985 / 0.866 (0 deg at the apex), from 0.977 / 0.595
   EXPECT_GE(b.MedianRatio(s), 0.95);
-  // measured 0.787 (0 deg at the apex), from 0.595
-  EXPECT_NEAR(b.WorstRatio(s), 0.787, 0.015);
-  EXPECT_GT(b.WorstRatio(s), a.WorstRatio(s) + 0.15);
+  EXPECT_GE(b.WorstRatio(s), 0.85);
+  EXPECT_GT(b.WorstRatio(s), a.WorstRatio(s) + 0.25);
   for (std::size_t k = 0; k < b.points.size(); ++k) {
     EXPECT_LE(b.points[k].max_force_N, b.points[k].bound_N + o.force_tolerance) << k;
     EXPECT_GE(b.points[k].max_force_N, a.points[k].max_force_N - o.force_tolerance) << k;
