@@ -643,12 +643,12 @@ void Planner::SetLandingBox(double t_rem, qcqp::QcqpState* s) const noexcept {
 void Planner::RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept {
   const double violation = out_.qcqp_summary.capture_violation;
   if (!options_.planner.retime_on_capture_loss || !options_.qcqp.capture_constraint || descending_ || committed_ ||
-      !PastApex(t_e) || !(violation > safety_.retime_min_improvement)) {
+      !PastApex(t_e) || !(violation > safety_.retime_threshold)) {
     return;
   }
   // after an attempt that found nothing, again only once the violation has grown by the threshold (else, in a state
   // no descent helps, every solve would re-run the candidates: with a solve every tick, every tick)
-  if (violation < retime_tried_at_ + safety_.retime_min_improvement) return;
+  if (violation < retime_tried_at_ + safety_.retime_threshold) return;
   ++out_.num_retime_attempts;
   // the foot's state now on the KMP (the commanded one is a tick old), its acceleration by a 1 ms difference
   Eigen::Vector3d p0 = swing_p_W_, v0 = swing_v_W_, a0 = Eigen::Vector3d::Zero(), p_K, v_K, p_b, v_b;
@@ -714,7 +714,8 @@ void Planner::RetimeOnCaptureLoss(qcqp::QcqpState s, double t_e) noexcept {
       if (within) best_x = x, best_m = m, best_tau = tau, best_q = q;
     }
   }
-  const bool take = !std::isnan(best_tau) && best_m.capture_violation < violation - safety_.retime_min_improvement;
+  // re-timed when that lowers the violation by more than the threshold (SwingSafetyOptions::retime_threshold)
+  const bool take = !std::isnan(best_tau) && best_m.capture_violation < violation - safety_.retime_threshold;
   // the solver's warm start: the solution in use
   if (!take) {
     solver_.SetWarmStart(solution_, s.support_leg, t_e);

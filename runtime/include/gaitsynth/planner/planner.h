@@ -165,27 +165,34 @@ struct SwingSafetyOptions {
   bool ground_clamp = true;
   // Late re-timing (issue 15, beyond the paper; switched on by planner.retime_on_capture_loss of the config, which
   // needs qcqp.capture_constraint; these are its limits; docs/capture_aware.md). Past the apex, when the QCQP finds
-  // the touchdown DCM outside the next foot's capture region with the kept touchdown (capture_violation >
-  // retime_min_improvement: under the bounds a fall is certain), it is solved once per candidate touchdown, from the
-  // earliest one a descent from the foot's state on the KMP allows (EarliestDescent: z >= 0, |z''| <=
-  // retime_max_acceleration) to the kept one, each with the landing box that descent can reach (ReachableLandings:
-  // |p''| <= retime_max_acceleration and the velocity within Table V's swing velocity limits, qcqp sdot_*, at every
-  // instant, not only on average). If the best (least violation, then cost) lowers the violation by more than
-  // retime_min_improvement and its descent stays within those limits (exact extremes), the swing leaves the KMP for
-  // that quintic to the landing at rest (descent.h), landing and touchdown committed; later solves adapt the CoP and
-  // T >= the touchdown. At most retime_candidates extra solves in that tick, none once the swing descends.
+  // the touchdown DCM outside the next foot's capture region with the kept touchdown by more than retime_threshold, it
+  // is solved once per candidate: touchdown, from the earliest one a descent from the foot's state on the KMP allows
+  // (EarliestDescent: z >= 0, |z''| <= retime_max_acceleration) to the kept one, and horizontal profile, each with
+  // the landing box that descent can reach (ReachableLandings: |p''| <= retime_max_acceleration and the velocity
+  // within Table V's swing velocity limits, qcqp sdot_*, at every instant, not only on average). If the best (least
+  // violation, then cost, among those whose descent passes the exact check of those limits) lowers the violation by
+  // more than retime_threshold, the swing leaves the KMP for that descent to the landing at rest (descent.h), landing and
+  // touchdown committed; later solves adapt the CoP and T >= the touchdown. At most retime_candidates x
+  // retime_profiles extra solves in that tick; a failed attempt is repeated only once the violation has grown by
+  // retime_threshold; none once the swing descends.
   // m/s^2 per axis: issue 12's swings peak at <= 40 m/s^2 (the nominal one at ~15)
   double retime_max_acceleration = 30.0;
   // horizontal descent profiles tried per candidate touchdown, flatten = j / (retime_profiles - 1) (descent.h
   // SwingDescent: 0 minimum-jerk, 1 the flattest, 36 % farther within the same peak speed, 3x its peak jerk); the
-  // vertical one is always minimum-jerk
+  // vertical one is always minimum-jerk (measured on Fig. 9: 1 profile gives a worst cell of 0.787, 2 0.816, 3 and 5
+  // 0.866)
   int retime_profiles = 3;
-  // m of capture violation. A smaller violation the kept swing still recovers by adapting its landing: measured on
+  // m of capture violation, to trigger (the kept plan loses the region by more) and to accept (the re-timed plan
+  // loses less by more than this). A smaller loss the kept swing still recovers by adapting its landing: measured on
   // Fig. 9 (capture + anticipation), 0.001-0.01 m re-timed the 45 deg apex push below what the kept swing tolerated
-  // (347 -> 343 N), 0.02 the 90 deg one (280 -> 278 N); 0.03 leaves no cell below it; 0.05 loses the 0 deg gain
-  double retime_min_improvement = 0.03;
+  // (347 -> 343 N), 0.02 the 90 deg one (280 -> 278 N); 0.03 leaves no cell below it; 0.05 loses the 0 deg gain.
+  // Accepting only re-timed plans that keep the region (within this) gives the same Fig. 9 cells, but the LIP soak at
+  // 0.8-0.95 of the tolerable forces then falls within 200-290 s (seeds 1, 2; accepting an improvement: 1 h, seeds
+  // 1-5); on the multibody it keeps the 90 deg apex push at 245 N (230 N: re-timed to a plan 12.2 cm outside the
+  // region the robot fell, the kept plan, 21.8 cm outside, recovers) and loses 60 N at 270 deg (docs)
+  double retime_threshold = 0.03;
   // candidate touchdowns, evenly from the earliest descent's to (not including) the kept one: a later one reaches
-  // farther (measured on Fig. 9: 4 / 8 / 16 give the same median and worst cell, 8 the best 180/225 deg mid-swing)
+  // farther (measured on Fig. 9: 6, 8, 12, 16 give the same cells; 3 / 5 a worst cell of 0.813 / 0.833)
   int retime_candidates = 6;
 };
 
