@@ -148,6 +148,45 @@ TEST(WholeBodySim, PushAnticipationEstimatesTheSecVB2PushesAndRecoversThem) {
   EXPECT_LT(false_alarms, quiet / 50);
 }
 
+// The late re-timing of the swing (planner.retime_on_capture_loss) on the multibody: a push toward the swing foot at
+// the apex of the 4th step (the whole-body Fig. 9 270 deg cell, 360 N for 0.1 s) that the capture-aware planner with
+// anticipation does not survive with the kept touchdown, survived re-timed; the re-timed swing stays above the floor
+// and the robot's sole follows it (docs/capture_aware.md: the cell's largest tolerated force 310 -> 410 N)
+TEST(WholeBodySim, LateRetimingSurvivesAnApexPushTheKeptTouchdownDoesNot) {
+  Scenario sc = LoadScenario(kDir + "wb_walk_default.pbtxt");
+  sc.duration = 9.8;
+  Push p;
+  p.label = "apex";
+  p.force_y = -360.0;
+  p.onset = 2.45;
+  p.duration = 0.1;
+  sc.pushes.push_back(p);
+  WholeBodySimResult r[2];
+  for (int retime = 0; retime < 2; ++retime) {
+    WholeBodySimOptions so = SimOptions();
+    so.record = true;
+    planner::PlannerOptions po = OptionsForScenario(wholebody::WholeBodyPlannerOptions(), sc);
+    po.qcqp.capture_constraint = true;
+    po.planner.push_anticipation_s = 0.1;
+    po.planner.retime_on_capture_loss = retime == 1;
+    WholeBodySimulator sim(po, ShippedKmp(), so);
+    r[retime] = sim.Run(sc);
+  }
+  EXPECT_TRUE(r[0].fell) << Why(r[0]);
+  ASSERT_FALSE(r[1].fell) << Why(r[1]);
+  // the pushed step (index 3) ends earlier re-timed
+  ASSERT_GT(r[0].steps.size(), 4u);
+  ASSERT_GT(r[1].steps.size(), 4u);
+  std::printf("pushed step: T %.3f s kept, %.3f s re-timed; swing tracking max %.4f m (kept run %.4f m)\n",
+              r[0].steps[3].T, r[1].steps[3].T, r[1].max_swing_error, r[0].max_swing_error);
+  EXPECT_LT(r[1].steps[3].T, r[0].steps[3].T - 0.03);  // measured 0.512 against 0.574 s
+  for (const WholeBodySample& s : r[1].samples) EXPECT_GE(s.swing_ref_z, 0.0) << s.t;
+  // the sole follows the faster descent about as well as a nominal swing: measured 0.014 m (the default walk's
+  // swings 0.012 m)
+  EXPECT_LT(r[1].max_swing_error, 0.02);
+  EXPECT_LE(r[1].max_torque_ratio, 1.0);
+}
+
 // Negative controls: without the stabilizer, or without stepping (ankle strategy only), the same pushes fell
 // the robot. Otherwise the pushes above would not test the controller.
 TEST(WholeBodySim, WithoutTheStabilizerThePushesOfSecVB2FellTheRobot) {
