@@ -72,12 +72,14 @@ BENCHMARK(BM_Sweep)->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)->Us
 // every 0.05 s (Sec. V) and every tick, the Sec. V.A largest recoverable push scale (bisection 0.005, bound 0.740)
 // and the Fig. 9 ankle + stepping sweep (8 directions x 2 onsets) as ratios tolerated / capturability bound per cell:
 // counters max_push_scale, median_ratio, worst_ratio (docs/capture_aware.md). Arg: bit 0 capture, bit 1 every tick,
-// bit 2 the planner's push anticipation (planner.push_anticipation_s = 0.1 s).
+// bit 2 the planner's push anticipation (planner.push_anticipation_s = 0.1 s), bit 3 the late re-timing of the swing
+// (planner.retime_on_capture_loss; with the capture mode only: args 9, 11, 13, 15).
 void BM_CaptureAwareReport(benchmark::State& state) {
   planner::PlannerOptions config = S().config;
   config.qcqp.capture_constraint = (state.range(0) & 1) != 0;
   config.planner.qcqp_period_s = (state.range(0) & 2) != 0 ? 0.002 : 0.05;
   config.planner.push_anticipation_s = (state.range(0) & 4) != 0 ? 0.1 : 0.0;
+  config.planner.retime_on_capture_loss = (state.range(0) & 8) != 0;
   sim::SweepOptions o;
   o.strategies = {sim::Strategy::kAnkleStepping};
   o.directions = 8;
@@ -95,7 +97,15 @@ void BM_CaptureAwareReport(benchmark::State& state) {
   state.counters["median_ratio"] = median;
   state.counters["worst_ratio"] = worst;
 }
-BENCHMARK(BM_CaptureAwareReport)->DenseRange(0, 7)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_CaptureAwareReport)
+    ->DenseRange(0, 7)
+    ->Arg(9)
+    ->Arg(11)
+    ->Arg(13)
+    ->Arg(15)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 
