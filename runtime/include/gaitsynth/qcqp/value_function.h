@@ -175,14 +175,25 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   const V det = h_ss * h_pp - h_sp * h_sp;
   const V r = Splat<V>(1.0) / (det * h_pp);
   const V inv_det = r * h_pp, inv_h_pp = r * det;
-  const V s0 = (h_sp * q_p - h_pp * q_s) * inv_det;
-  const V p0 = (h_sp * q_s - h_ss * q_p) * inv_det;
+  // capture-aware mode: a lane whose box lies beyond the region at every (s, p) (r affine in them, e1 >= 0: the
+  // extremes at two corners) has its optimum at the box QP with the penalty's linear term lam0 grad r folded in
+  V qs = q_s, qp = q_p, e1 = Splat<V>(0.0), lam0 = Splat<V>(0.0);
+  LaneMask<V> pen_hi{}, pen_lo{};
+  if constexpr (kCapture) {
+    e1 = E - 1.0;
+    const V r_max = a.xi_t * E - e1 * a.p_min - lo, r_min = a.xi_t * E - e1 * a.p_max - hi;
+    pen_hi = r_min > a.cap_hi, pen_lo = r_max < a.cap_lo;
+    lam0 = Select(pen_hi, a.sigma_cap, Select(pen_lo, -a.sigma_cap, Splat<V>(0.0)));
+    qs = q_s - lam0, qp = q_p - lam0 * e1;
+  }
+  const V s0 = (h_sp * qp - h_pp * qs) * inv_det;
+  const V p0 = (h_sp * qs - h_ss * qp) * inv_det;
   const V s_a = Min2(Max2(s0, lo), hi);
-  const V p_a = Min2(Max2(-(q_p + h_sp * s_a) * inv_h_pp, a.p_min), a.p_max);
+  const V p_a = Min2(Max2(-(qp + h_sp * s_a) * inv_h_pp, a.p_min), a.p_max);
   const V p_b = Min2(Max2(p0, a.p_min), a.p_max);
-  const V s_b = Min2(Max2(-(q_s + h_sp * p_b) * a.inv_h_ss, lo), hi);
-  const V f_a = 0.5 * (h_ss * s_a * s_a + h_pp * p_a * p_a) + h_sp * s_a * p_a + q_s * s_a + q_p * p_a;
-  const V f_b = 0.5 * (h_ss * s_b * s_b + h_pp * p_b * p_b) + h_sp * s_b * p_b + q_s * s_b + q_p * p_b;
+  const V s_b = Min2(Max2(-(qs + h_sp * p_b) * a.inv_h_ss, lo), hi);
+  const V f_a = 0.5 * (h_ss * s_a * s_a + h_pp * p_a * p_a) + h_sp * s_a * p_a + qs * s_a + qp * p_a;
+  const V f_b = 0.5 * (h_ss * s_b * s_b + h_pp * p_b * p_b) + h_sp * s_b * p_b + qs * s_b + qp * p_b;
   // only s violated (or none): A; only p violated: B; both: the better of the two edges
   const auto s_out = (s0 < lo) | (s0 > hi);
   const auto p_out = (p0 < a.p_min) | (p0 > a.p_max);
@@ -192,20 +203,37 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   // capture-aware mode (qcqp_problem.h): the exact L1 penalty sigma_cap dist(r, [cap_lo, cap_hi]) on the touchdown DCM
   // offset r = xi_t E - e1 p - s (e1 = E - 1). lam: the multiplier of r (sigma_cap sgn where the penalty is strictly
   // active, from stationarity on the line r = r_b, 0 inside); pen: the penalty's value; on_line: the line case
-  V lam = zero, pen = zero, e1 = zero, ws = zero, side = zero, s_lim = zero, p_lim = zero;
+  V lam = zero, pen = zero, ws = zero, side = zero, s_lim = zero, p_lim = zero;
   LaneMask<V> on_line{}, line_s_bound{}, at_one{};
   out->capture_regime = zero;
   // the capture branch runs only when some lane's box QP optimum is outside the region (else it is the optimum)
   bool cap_on = false, need_line = false;
   LaneMask<V> beyond_hi{}, beyond_lo{}, outside{};
+  bool need_full = false;
   if constexpr (kCapture) {
-    e1 = E - 1.0;
     const V r0 = a.xi_t * E - e1 * p - s;
-    beyond_hi = r0 > a.cap_hi, beyond_lo = r0 < a.cap_lo;
+    beyond_hi = (r0 > a.cap_hi) | pen_hi, beyond_lo = ((r0 < a.cap_lo) | pen_lo) & ~beyond_hi;
     outside = beyond_hi | beyond_lo;
-    for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) cap_on |= outside[i] != 0;
+    const auto other = outside & ~(pen_hi | pen_lo);
+    for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) {
+      cap_on |= outside[i] != 0;
+      need_full |= other[i] != 0;
+    }
+    if (cap_on && !need_full) {
+      // every outside lane is beyond everywhere: its optimum (s, p) is the QP above; the penalty strictly active
+      const V sgn = Select(beyond_hi, Splat<V>(1.0), Splat<V>(-1.0));
+      const V r_b = Select(beyond_hi, a.cap_hi, a.cap_lo);
+      lam = Select(outside, a.sigma_cap * sgn, zero);
+      side = Select(outside, sgn, zero);
+      pen = Select(outside, a.sigma_cap * (r0 - r_b) * sgn, zero);
+      at_one = outside & (e1 == zero);
+      p_lim = Select(lam > zero, a.p_max, a.p_min);
+      s_lim = Min2(Max2(-(q_s - lam + h_sp * p_lim) * a.inv_h_ss, lo), hi);
+      ws = (a.xi_t - p) * E;
+      out->capture_regime = side;
+    }
   }
-  if (cap_on) {
+  if (need_full) {
     const V sgn = Select(beyond_hi, Splat<V>(1.0), Splat<V>(-1.0));
     const V r_b = Select(beyond_hi, a.cap_hi, a.cap_lo);
     const V l1 = a.sigma_cap * sgn;
