@@ -17,6 +17,9 @@ struct Eval {
   // capture-aware mode: bit 2 i: the touchdown DCM of axis i below the region at every (s, p) of the box (the
   // penalty strictly active), bit 2 i + 1: above it
   unsigned penalized;
+  // a minimum found by Refine (Newton converged, or the bracket closed to the tolerance): its slopes are zero up
+  // to rounding, whose sign says nothing, so a cell ending at it is not a bracket of another minimum
+  bool refined;
 };
 
 // The bounds bits of Eval from lanes i (x), i + 1 (y) of z.
@@ -186,6 +189,7 @@ class Search {
     e->d2value = P_.TimeCostCurvature(ch, sh) + (z.d2value[0] + z.d2value[1]);
     e->bounds = BoundBits(z, 0);
     e->penalized = PenaltyBits(z, 0);
+    e->refined = false;
     ++r_->evaluations;
     Keep(*e, z.s[0], z.s[1], z.p[0], z.p[1]);
   }
@@ -230,7 +234,7 @@ class Search {
   // the tolerance; returns the last point evaluated (u = NaN if none).
   Eval Refine(Eval lo, Eval hi, double x) noexcept {
     const double eps = std::numeric_limits<double>::epsilon();
-    Eval c{NAN, INFINITY, 0.0, 0.0, NAN, 0u, 0u};
+    Eval c{NAN, INFINITY, 0.0, 0.0, NAN, 0u, 0u, false};
     double f_lo = lo.dvalue, f_hi = hi.dvalue;
     double dx = hi.u - lo.u, dx_old = dx;
     double width_1 = hi.u - lo.u, width_2 = INFINITY;  // the bracket one and two steps ago
@@ -255,7 +259,7 @@ class Search {
       }
       const double tol = 2.0 * eps * std::fabs(c.u) + 0.5 * o_.exact_u_tolerance;
       const double width = hi.u - lo.u;
-      if (width <= 2.0 * tol) break;
+      if (width <= 2.0 * tol) return Closed(c, lo, hi);
       // capture-aware mode: where the region's end becomes reachable V' jumps by the penalty (~1e13 against ~1e9
       // on the other side), which Newton and false position approach only linearly. That kink u_k is a root of the
       // box corner's offset (QcqpProblem::CaptureKink, once per bracket: it stays inside as the bracket shrinks);
@@ -282,7 +286,7 @@ class Search {
           if (std::isnan(xk) && !kink_taken[bit] && uk > lo.u && uk < hi.u) xk = uk, kink_taken[bit] = true;
           straddles |= std::isnan(xk);
         }
-        if (std::isnan(xk) && straddles) break;
+        if (std::isnan(xk) && straddles) return Closed(c, lo, hi);
         if (!std::isnan(xk)) {
           newton_last = false;
           width_2 = width_1;
@@ -294,7 +298,10 @@ class Search {
         }
       }
       const double step = c.d2value > 0.0 ? -c.dvalue / c.d2value : NAN;
-      if (std::fabs(step) <= tol) break;  // Newton converged
+      if (std::fabs(step) <= tol) {  // Newton converged
+        c.refined = true;
+        break;
+      }
       double xn = c.u + step;
       // the halving test guards a run of Newton steps; after a false-position or bisection step (whose size
       // says nothing about Newton's convergence) a Newton step inside the bracket is taken
@@ -318,6 +325,17 @@ class Search {
     return c;
   }
 
+  // The last point c of a bracket [lo, hi] closed to the tolerance around the minimum, with the slopes of V on
+  // either side of the bracket: left of it lo's right derivative, right of it hi's left one (at a kink minimum,
+  // where V' jumps from - to + inside the bracket, c's own derivative from one side would tell Split that the
+  // other side of c still descends, and it would search there again)
+  static Eval Closed(Eval c, const Eval& lo, const Eval& hi) noexcept {
+    if (c.u == hi.u) c.dvalue_left = lo.dvalue;
+    if (c.u == lo.u) c.dvalue = hi.dvalue_left;
+    c.refined = true;
+    return c;
+  }
+
   // One cell [a, b] of the search, V smooth inside (kinks are cell ends). A sign change of dV/du
   // from - (right of a) to + (left of b) brackets a local minimum: refined (from the previous optimum
   // if the bracket holds it, else from the cubic Hermite model's minimum), and the two parts on either
@@ -328,12 +346,12 @@ class Search {
   static constexpr int kMaxSplitDepth = 3;
   void Cell(const Eval& a, const Eval& b, double warm_u, int depth) noexcept {
     const double ga = a.dvalue, gb = b.dvalue_left;
-    if (ga < 0.0 && gb >= 0.0) {
+    // (a minimum found before at an end is that end: the Hermite check below still looks for a dip inside)
+    if (ga < 0.0 && gb >= 0.0 && !a.refined && !b.refined) {
       Eval hi = b;
       hi.dvalue = gb;
       const double x = warm_u > a.u && warm_u < b.u ? warm_u : HermiteRoot(a, ga, b, gb);
-      Eval root = Refine(a, hi, x);
-      root.dvalue_left = root.dvalue;
+      const Eval root = Refine(a, hi, x);
       if (root.u > a.u && root.u < b.u) {
         Split(a, root, warm_u, depth + 1);
         Split(root, b, warm_u, depth + 1);
@@ -416,6 +434,7 @@ class Search {
     e->d2value = NAN;
     e->bounds = BoundBits(z, i);
     e->penalized = PenaltyBits(z, i);
+    e->refined = false;
     Keep(*e, z.s[i], z.s[i + 1], z.p[i], z.p[i + 1]);
   }
 

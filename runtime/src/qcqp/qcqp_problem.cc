@@ -176,17 +176,6 @@ const CaptureRegion& QcqpProblem::PrepareCapture(const QcqpOptions& o) noexcept 
   return capture_region_;
 }
 
-double QcqpProblem::CaptureOffset(int i, const double X[6]) const noexcept {
-  const Axis& a = axis_[i];
-  const double E = X[2] + X[3];  // t_ch + t_sh = e^{omega dT}
-  return a.xi_t * E + (1.0 - E) * X[4 + i] - X[i];  // xi(T) - s, eq. (5)'s true dynamics
-}
-
-double QcqpProblem::CaptureDistance(int i, const double X[6]) const noexcept {
-  const double r = CaptureOffset(i, X);
-  return std::max({0.0, r - axis_[i].cap_hi, axis_[i].cap_lo - r});
-}
-
 double QcqpProblem::CaptureKink(int bit, double a, double b) const noexcept {
   const Axis& A = axis_[(bit / 2) & 1];
   const bool below = bit % 2 == 0;
@@ -248,15 +237,17 @@ void QcqpProblem::SnapToCaptureRegion(QcqpSolution* x) const noexcept {
   constexpr double kMaxSnap = 1e-12;  // m: rounding only
   double* s[2] = {&x->s_x, &x->s_y};
   for (int i = 0; i < 2; ++i) {
-    double lo, hi;
-    SBounds(i, omega_ * x->delta_T, &lo, &hi);
-    lo = std::max(lo, axis_[i].s_min), hi = std::min(hi, axis_[i].s_max);
+    double lo = NAN, hi = NAN;  // s's bounds at the solution's dT, once a snap is needed
     for (int it = 0; it < 4; ++it) {
       const double X[6] = {x->s_x, x->s_y, x->t_ch, x->t_sh, x->p_x, x->p_y};
       const double r = CaptureOffset(i, X);
       // r = ... - s: a larger s lowers r
       const double excess = r > axis_[i].cap_hi ? r - axis_[i].cap_hi : (r < axis_[i].cap_lo ? r - axis_[i].cap_lo : 0.0);
       if (excess == 0.0 || std::fabs(excess) > kMaxSnap) break;
+      if (std::isnan(lo)) {
+        SBounds(i, omega_ * x->delta_T, &lo, &hi);
+        lo = std::max(lo, axis_[i].s_min), hi = std::min(hi, axis_[i].s_max);
+      }
       const double moved = *s[i] + excess;
       const double next = std::nextafter(moved, excess > 0.0 ? INFINITY : -INFINITY);
       if (!(next >= lo && next <= hi)) break;

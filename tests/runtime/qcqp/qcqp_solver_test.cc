@@ -254,7 +254,7 @@ TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) 
   base.warm_start = false;
   const int min_budget = base.exact_max_grid_points + 16;
   int exact_hits = 0, cuts = 0;
-  for (const QcqpState& st : testing::RandomStates(80000, 111, 2.0)) {
+  for (const QcqpState& st : testing::RandomStates(240000, 111, 2.0)) {
     QcqpSolution x;
     QcqpSummary s;
     QcqpSolver free_solver(base);
@@ -281,7 +281,8 @@ TEST(QcqpSolver, ExactBudgetReachedExactlyIsConvergedAndOneLessIsMaxIterations) 
     ++cuts;
   }
   std::printf("budget = evaluations used: %d states, budget one less: %d\n", exact_hits, cuts);
-  // the generator reaches budgets >= 19 often enough to test both ways (80,000 states: 103 and 61; with a grid of
+  // the generator reaches budgets >= 19 often enough to test both ways (240,000 states: 83 and 36; 80,000 gave 103
+  // and 61 before a refined minimum stopped counting as the end of a new bracket, 31 and 14 after; with a grid of
   // 9 points no state needs the 25 evaluations that budget would allow since the Newton refinement takes Newton
   // steps after a bisection and kinks carry their one-sided slopes)
   EXPECT_GT(exact_hits, 30);

@@ -148,8 +148,16 @@ class QcqpProblem {
   // In the capture-aware mode the L1 penalty is included (its gradient a subgradient) unless with_capture = false.
   double Objective(const double X[6], double grad[6], bool with_capture = true) const noexcept;
   // The touchdown DCM offset r = xi(T) - s of axis i at X (true dynamics) and its distance outside [cap_lo, cap_hi].
-  double CaptureOffset(int i, const double X[6]) const noexcept;
-  double CaptureDistance(int i, const double X[6]) const noexcept;
+  double CaptureOffset(int i, const double X[6]) const noexcept {
+    const Axis& a = axis_[i];
+    const double E = X[2] + X[3];                     // t_ch + t_sh = e^{omega dT}
+    return a.xi_t * E + (1.0 - E) * X[4 + i] - X[i];  // xi(T) - s, eq. (5)'s true dynamics
+  }
+  double CaptureDistance(int i, const double X[6]) const noexcept {
+    const double r = CaptureOffset(i, X);
+    const double above = r - axis_[i].cap_hi, below = axis_[i].cap_lo - r;
+    return above > 0.0 ? above : (below > 0.0 ? below : 0.0);
+  }
   // The u in [a, b] where the touchdown DCM offset of axis bit / 2 reaches the region from below (bit even: the
   // largest offset over the box, at s's lower bound at u and p_min, meets cap_lo) or from above (bit odd: the
   // smallest, at s's upper bound and p_max, meets cap_hi): where the penalty of the per-dT optimum starts or stops,

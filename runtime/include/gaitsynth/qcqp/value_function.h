@@ -62,14 +62,15 @@ inline void FillAxisQp(const QcqpProblem::Axis& a, const AxisResiduals& r, BoxQp
 using V2 = double __attribute__((vector_size(16)));
 using V4 = double __attribute__((vector_size(32)));
 
+// the vector ?: (GCC >= 4.8 in C++: one blend instruction per select on SSE4.1 / AVX)
 template <class V, class M>
 inline V Select(M mask, V a, V b) noexcept {
-  return reinterpret_cast<V>((mask & reinterpret_cast<M>(a)) | (~mask & reinterpret_cast<M>(b)));
+  return mask ? a : b;
 }
 template <class V>
-inline V Min2(V a, V b) noexcept { return Select(a < b, a, b); }
+inline V Min2(V a, V b) noexcept { return a < b ? a : b; }
 template <class V>
-inline V Max2(V a, V b) noexcept { return Select(a > b, a, b); }
+inline V Max2(V a, V b) noexcept { return a > b ? a : b; }
 template <class V>
 inline V Splat(double v) noexcept { return V{} + v; }
 
