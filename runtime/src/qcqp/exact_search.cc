@@ -188,7 +188,7 @@ class Search {
     e->dvalue_left = dv + (z.dvalue_left[0] + z.dvalue_left[1]);
     e->d2value = P_.TimeCostCurvature(ch, sh) + (z.d2value[0] + z.d2value[1]);
     e->bounds = BoundBits(z, 0);
-    e->penalized = PenaltyBits(z, 0);
+    e->penalized = capture_mode() ? PenaltyBits(z, 0) : 0u;
     e->refined = false;
     ++r_->evaluations;
     Keep(*e, z.s[0], z.s[1], z.p[0], z.p[1]);
@@ -433,7 +433,7 @@ class Search {
     e->dvalue_left = dv + (z.dvalue_left[i] + z.dvalue_left[i + 1]);
     e->d2value = NAN;
     e->bounds = BoundBits(z, i);
-    e->penalized = PenaltyBits(z, i);
+    e->penalized = capture_mode() ? PenaltyBits(z, i) : 0u;
     e->refined = false;
     Keep(*e, z.s[i], z.s[i + 1], z.p[i], z.p[i + 1]);
   }
@@ -445,6 +445,15 @@ class Search {
       b.u = e.u, b.value = e.value, b.dvalue = e.dvalue;
       b.s[0] = s_x, b.s[1] = s_y, b.p[0] = p_x, b.p[1] = p_y;
     }
+  }
+
+  // the capture-aware mode is on (else no lane is ever penalized)
+  bool capture_mode() const noexcept {
+#if defined(__AVX__)
+    return two_.capture;
+#else
+    return one_.capture;
+#endif
   }
 
   const QcqpProblem& P_;

@@ -36,7 +36,6 @@ bool QcqpWeights::FromPresetName(const std::string& name, QcqpWeights* weights) 
   return false;
 }
 
-double QcqpOptions::Omega() const { return std::sqrt(g / z_c); }  // Eq. (1)
 
 namespace {
 

@@ -63,7 +63,8 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   gy.b = 0.5 * s_y_nom * (tanh_half - 1.0);
   Axis& ax = axis_[0];
   ax.c_e = st.c_x, ax.cdot_e = st.cdot_x, ax.p_e = st.p_x;
-  ax.xi_e = st.c_x + st.cdot_x / omega_;
+  ax.vw = st.cdot_x / omega_;  // cdot / omega, for xi_e, xi_t and the residuals below
+  ax.xi_e = st.c_x + ax.vw;
   ax.s_ref = st.s_x_ref, ax.c_ref = gx.end.c, ax.cdot_ref = gx.end.cdot, ax.b_ref = gx.b;
   ax.s_min = o.s_x_min, ax.s_max = o.s_x_max;
   ax.p_min = o.p_x_min, ax.p_max = o.p_x_max;
@@ -76,7 +77,8 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   const bool left = st.support_leg == SupportLeg::kLeft;
   Axis& ay = axis_[1];
   ay.c_e = st.c_y, ay.cdot_e = st.cdot_y, ay.p_e = st.p_y;
-  ay.xi_e = st.c_y + st.cdot_y / omega_;
+  ay.vw = st.cdot_y / omega_;
+  ay.xi_e = st.c_y + ay.vw;
   ay.s_ref = st.s_y_ref, ay.c_ref = gy.end.c, ay.cdot_ref = gy.end.cdot, ay.b_ref = gy.b;
   ay.s_min = left ? -o.s_y_abs_max : o.s_y_abs_min;
   ay.s_max = left ? -o.s_y_abs_min : o.s_y_abs_max;
@@ -104,7 +106,7 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   // when the margin leaves nothing), in the support frame: w = r on left support (the next stance is the right
   // foot, whose inward side is +y), w = -r on right support
   capture_ = o.capture_constraint;
-  for (Axis& a : axis_) a.xi_t = a.c_e + a.cdot_e / omega_, a.cap_lo = -INFINITY, a.cap_hi = INFINITY, a.sigma_cap = 0.0;
+  for (Axis& a : axis_) a.xi_t = a.xi_e, a.cap_lo = -INFINITY, a.cap_hi = INFINITY, a.sigma_cap = 0.0;
   if (capture_) {
     const CaptureRegion& g = PrepareCapture(o);
     const double m = o.capture_margin;
@@ -120,7 +122,6 @@ bool QcqpProblem::Setup(const QcqpOptions& o, const QcqpState& st) noexcept {
   for (Axis& a : axis_) {
     a.pb = linearized_ ? 0.0 : 1.0;
     a.c0 = linearized_ ? a.c_e - a.p_e : a.c_e;
-    a.vw = a.cdot_e / omega_;
     a.a_c = chosen_step_com_ ? -0.5 : 0.0;
     a.c_ref_eff = chosen_step_com_ ? 0.0 : a.c_ref;
     // DCM preview: xi(T) - kappa s - (b_ref + (1 - kappa) s_ref), kappa = 1 - e^{-omega T_ref}
@@ -324,8 +325,7 @@ double QcqpProblem::Objective(const double X[6], double grad[6], bool with_captu
   for (int i = 0; i < 2; ++i) {
     const Axis& a = axis_[i];
     const double s = X[i], p = X[4 + i];
-    const double c0 = linearized_ ? a.c_e - a.p_e : a.c_e;
-    const double vw = a.cdot_e / omega_;
+    const double c0 = a.c0, vw = a.vw;  // Setup: c_e (- p_e linearized), cdot_e / omega
     const double cT = c0 * t_ch + vw * t_sh + p * (1.0 - pb * t_ch);         // Eq. (5)
     const double cdT = omega_ * (c0 * t_sh + vw * t_ch) - pb * p * omega_ * t_sh;  // Eq. (5)
     const double xiT = (c0 + vw) * E + p * (1.0 - pb * E);

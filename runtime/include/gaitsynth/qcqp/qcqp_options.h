@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cmath>
 #include <string>
 
 namespace gaitsynth::qcqp {
@@ -158,7 +159,7 @@ struct QcqpOptions {
 
   // True if every field is in range; otherwise writes "field = value violates rule" to *error.
   bool Validate(std::string* error) const;
-  double Omega() const;
+  double Omega() const { return std::sqrt(g / z_c); }  // Eq. (1)
 };
 
 const char* ToString(BilinearForm form);

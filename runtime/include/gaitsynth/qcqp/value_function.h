@@ -92,29 +92,41 @@ template <class V>
 inline void PackAxes(const QcqpProblem::Axis& x, const QcqpProblem::Axis& y, double omega, bool velocity_relaxed,
                      AxisLanes<V>* out) noexcept {
   constexpr int kLanes = sizeof(V) / sizeof(double);
+  // the lane vector {x, y, x, y, ...} of one value per axis (built in registers, not lane by lane in memory)
+  auto pair = [](double vx, double vy) noexcept {
+    V v;
+    for (int i = 0; i < kLanes; ++i) v[i] = i % 2 == 0 ? vx : vy;
+    return v;
+  };
+  double bc[2][3], dc[2][3], bcd[2][3], dcd[2][3], bb[2][3], db[2][3];
   const QcqpProblem::Axis* ax[2] = {&x, &y};
-  for (int i = 0; i < kLanes; ++i) {
-    const QcqpProblem::Axis& a = *ax[i % 2];
+  for (int i = 0; i < 2; ++i) {
+    const QcqpProblem::Axis& a = *ax[i];
     const double pb = a.pb, c0 = a.c0, vw = a.vw;
     // Eq. (5): c(T) - c_ref = (1 - pb t_ch) p + c0 t_ch + vw t_sh - c_ref_eff (+ a_c s)
-    const double bc[3] = {-0.5 * pb, 1.0, -0.5 * pb}, dc[3] = {0.5 * (c0 - vw), -a.c_ref_eff, 0.5 * (c0 + vw)};
+    bc[i][0] = -0.5 * pb, bc[i][1] = 1.0, bc[i][2] = -0.5 * pb;
+    dc[i][0] = 0.5 * (c0 - vw), dc[i][1] = -a.c_ref_eff, dc[i][2] = 0.5 * (c0 + vw);
     // Eq. (5): cdot(T) - cdot_ref = -pb omega t_sh p + omega (c0 t_sh + vw t_ch) - cdot_ref
-    const double bcd[3] = {0.5 * pb * omega, 0.0, -0.5 * pb * omega};
-    const double dcd[3] = {0.5 * omega * (vw - c0), -a.cdot_ref, 0.5 * omega * (c0 + vw)};
+    bcd[i][0] = 0.5 * pb * omega, bcd[i][1] = 0.0, bcd[i][2] = -0.5 * pb * omega;
+    dcd[i][0] = 0.5 * omega * (vw - c0), dcd[i][1] = -a.cdot_ref, dcd[i][2] = 0.5 * omega * (c0 + vw);
     // xi(T) = (xi_e - p) e^{omega dT} + p: (1 - pb E) p + (c0 + vw) E - b_ref_eff (+ a_b s)
-    const double bb[3] = {0.0, 1.0, -pb}, db[3] = {0.0, -a.b_ref_eff, c0 + vw};
-    for (int n = 0; n < 3; ++n) {
-      out->bc[n][i] = bc[n], out->dc[n][i] = dc[n], out->bcd[n][i] = bcd[n];
-      out->dcd[n][i] = dcd[n], out->bb[n][i] = bb[n], out->db[n][i] = db[n];
-    }
-    out->a_c[i] = a.a_c, out->a_b[i] = a.a_b, out->s_ref[i] = a.s_ref;
-    out->sigma_s[i] = a.sigma_s, out->sigma_p[i] = a.sigma_p, out->sigma_c[i] = a.sigma_c;
-    out->sigma_cdot[i] = a.sigma_cdot, out->sigma_b[i] = a.sigma_b;
-    out->h_ss[i] = a.h_ss, out->inv_h_ss[i] = a.inv_h_ss;
-    out->s_min[i] = a.s_min, out->s_max[i] = a.s_max, out->p_min[i] = a.p_min, out->p_max[i] = a.p_max;
-    out->f[i] = a.f, out->v_min_u[i] = a.v_min_u, out->v_max_u[i] = a.v_max_u;
-    out->xi_t[i] = a.xi_t, out->cap_lo[i] = a.cap_lo, out->cap_hi[i] = a.cap_hi, out->sigma_cap[i] = a.sigma_cap;
+    bb[i][0] = 0.0, bb[i][1] = 1.0, bb[i][2] = -pb;
+    db[i][0] = 0.0, db[i][1] = -a.b_ref_eff, db[i][2] = c0 + vw;
   }
+  for (int n = 0; n < 3; ++n) {
+    out->bc[n] = pair(bc[0][n], bc[1][n]), out->dc[n] = pair(dc[0][n], dc[1][n]);
+    out->bcd[n] = pair(bcd[0][n], bcd[1][n]), out->dcd[n] = pair(dcd[0][n], dcd[1][n]);
+    out->bb[n] = pair(bb[0][n], bb[1][n]), out->db[n] = pair(db[0][n], db[1][n]);
+  }
+  out->a_c = pair(x.a_c, y.a_c); out->a_b = pair(x.a_b, y.a_b); out->s_ref = pair(x.s_ref, y.s_ref);
+  out->sigma_s = pair(x.sigma_s, y.sigma_s); out->sigma_p = pair(x.sigma_p, y.sigma_p);
+  out->sigma_c = pair(x.sigma_c, y.sigma_c); out->sigma_cdot = pair(x.sigma_cdot, y.sigma_cdot);
+  out->sigma_b = pair(x.sigma_b, y.sigma_b); out->h_ss = pair(x.h_ss, y.h_ss);
+  out->inv_h_ss = pair(x.inv_h_ss, y.inv_h_ss); out->s_min = pair(x.s_min, y.s_min);
+  out->s_max = pair(x.s_max, y.s_max); out->p_min = pair(x.p_min, y.p_min); out->p_max = pair(x.p_max, y.p_max);
+  out->f = pair(x.f, y.f); out->v_min_u = pair(x.v_min_u, y.v_min_u); out->v_max_u = pair(x.v_max_u, y.v_max_u);
+  out->xi_t = pair(x.xi_t, y.xi_t); out->cap_lo = pair(x.cap_lo, y.cap_lo); out->cap_hi = pair(x.cap_hi, y.cap_hi);
+  out->sigma_cap = pair(x.sigma_cap, y.sigma_cap);
   out->velocity_relaxed = velocity_relaxed;
   out->capture = x.sigma_cap > 0.0;
 }
@@ -135,6 +147,20 @@ struct LaneValue {
   // line r = cap_hi / cap_lo; 0 with the mode off
   V capture_regime;
 };
+
+// true if some lane of the comparison mask m is (one movemask on x86-64, a loop elsewhere)
+template <class V>
+inline bool AnyLane(LaneMask<V> m) noexcept {
+#if defined(__AVX__)
+  if constexpr (sizeof(V) == 32) return __builtin_ia32_movmskpd256(reinterpret_cast<V>(m)) != 0;
+#endif
+#if defined(__SSE2__)
+  if constexpr (sizeof(V) == 16) return __builtin_ia32_movmskpd(reinterpret_cast<V>(m)) != 0;
+#endif
+  bool any = false;
+  for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) any |= m[i] != 0;
+  return any;
+}
 
 // the mask vector {x_bit, y_bit, x_bit, y_bit, ...} (lane i holds axis i % 2)
 template <class V>
@@ -204,7 +230,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   // capture-aware mode (qcqp_problem.h): the exact L1 penalty sigma_cap dist(r, [cap_lo, cap_hi]) on the touchdown DCM
   // offset r = xi_t E - e1 p - s (e1 = E - 1). lam: the multiplier of r (sigma_cap sgn where the penalty is strictly
   // active, from stationarity on the line r = r_b, 0 inside); pen: the penalty's value; on_line: the line case
-  V lam = zero, pen = zero, ws = zero, side = zero, s_lim = zero, p_lim = zero;
+  V lam = zero, pen = zero, ws = zero, side = zero;
   LaneMask<V> on_line{}, line_s_bound{}, at_one{};
   out->capture_regime = zero;
   // the capture branch runs only when some lane's box QP optimum is outside the region (else it is the optimum)
@@ -216,10 +242,8 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     beyond_hi = (r0 > a.cap_hi) | pen_hi, beyond_lo = ((r0 < a.cap_lo) | pen_lo) & ~beyond_hi;
     outside = beyond_hi | beyond_lo;
     const auto other = outside & ~(pen_hi | pen_lo);
-    for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) {
-      cap_on |= outside[i] != 0;
-      need_full |= other[i] != 0;
-    }
+    cap_on = AnyLane<V>(outside);
+    need_full = AnyLane<V>(other);
     if (cap_on && !need_full) {
       // every outside lane is beyond everywhere: its optimum (s, p) is the QP above; the penalty strictly active
       const V sgn = Select(beyond_hi, Splat<V>(1.0), Splat<V>(-1.0));
@@ -228,8 +252,6 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
       side = Select(outside, sgn, zero);
       pen = Select(outside, a.sigma_cap * (r0 - r_b) * sgn, zero);
       at_one = outside & (e1 == zero);
-      p_lim = Select(lam > zero, a.p_max, a.p_min);
-      s_lim = Min2(Max2(-(q_s - lam + h_sp * p_lim) * a.inv_h_ss, lo), hi);
       ws = (a.xi_t - p) * E;
       out->capture_regime = side;
     }
@@ -258,8 +280,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     const V r_max = a.xi_t * E - e1 * a.p_min - lo, r_min = a.xi_t * E - e1 * a.p_max - hi;
     const auto beyond_everywhere = (r_min > a.cap_hi) | (r_max < a.cap_lo);
     const auto maybe_line = outside & ~beyond_everywhere;
-    need_line = false;
-    for (int i = 0; i < static_cast<int>(sizeof(V) / sizeof(double)); ++i) need_line |= maybe_line[i] != 0;
+    need_line = AnyLane<V>(maybe_line);
     V s_l = zero, p_l = zero;
     if (need_line) {
       // the line r = r_b: s = c - e1 p, the cost's 1-D minimum in p on the segment inside the box (at e1 = 0, where
@@ -286,8 +307,6 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     // u ~ h_pp (p_max - p_min) / sigma_cap (~1e-6): the right derivative is the limit from there, at that bound
     // and the best s for it (else V' has the wrong sign at u_min = 0 and the grid misses the dip right after it)
     at_one = use_1 & (e1 == zero);
-    p_lim = Select(l1 > zero, a.p_max, a.p_min);
-    s_lim = Min2(Max2(-(q1_s + h_sp * p_lim) * a.inv_h_ss, lo), hi);
     ws = (a.xi_t - p) * E;  // dr/du at fixed (s, p)
     out->capture_regime = Select(use_1, side, Select(on_line, 2.0 * side, zero));
   }
@@ -297,8 +316,11 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   const V value = 0.5 * (a.sigma_s * r_s * r_s + a.sigma_p * p * p + sc * r_c * r_c + scd * r_cd * r_cd +
                          sb * r_b * r_b) + pen;
   const V s_opt = s, p_opt = p;
-  if (cap_on) {
-    // the derivatives at u = 0 in the penalized regime: at the limit minimizer (above)
+  if (cap_on && AnyLane<V>(at_one)) {
+    // the derivatives at u = 0 in the penalized regime: at the limit minimizer (above), p at the bound the penalty
+    // pushes it to and the best s for it (lam = the penalty's multiplier on these lanes)
+    const V p_lim = Select(lam > zero, a.p_max, a.p_min);
+    const V s_lim = Min2(Max2(-(q_s - lam + h_sp * p_lim) * a.inv_h_ss, lo), hi);
     s = Select(at_one, s_lim, s);
     p = Select(at_one, p_lim, p);
     r_s = s - a.s_ref;
