@@ -237,17 +237,18 @@ void QcqpProblem::SnapToCaptureRegion(QcqpSolution* x) const noexcept {
   if (!capture_) return;
   constexpr double kMaxSnap = 1e-12;  // m: rounding only
   double* s[2] = {&x->s_x, &x->s_y};
+  const double p[2] = {x->p_x, x->p_y};
+  const double E = x->t_ch + x->t_sh;  // e^{omega dT}, as CaptureOffset
   for (int i = 0; i < 2; ++i) {
+    const Axis& a = axis_[i];
     double lo = NAN, hi = NAN;  // s's bounds at the solution's dT, once a snap is needed
     for (int it = 0; it < 4; ++it) {
-      const double X[6] = {x->s_x, x->s_y, x->t_ch, x->t_sh, x->p_x, x->p_y};
-      const double r = CaptureOffset(i, X);
-      // r = ... - s: a larger s lowers r
-      const double excess = r > axis_[i].cap_hi ? r - axis_[i].cap_hi : (r < axis_[i].cap_lo ? r - axis_[i].cap_lo : 0.0);
+      const double r = a.xi_t * E + (1.0 - E) * p[i] - *s[i];  // CaptureOffset: r = ... - s, a larger s lowers r
+      const double excess = r > a.cap_hi ? r - a.cap_hi : (r < a.cap_lo ? r - a.cap_lo : 0.0);
       if (excess == 0.0 || std::fabs(excess) > kMaxSnap) break;
       if (std::isnan(lo)) {
         SBounds(i, omega_ * x->delta_T, &lo, &hi);
-        lo = std::max(lo, axis_[i].s_min), hi = std::min(hi, axis_[i].s_max);
+        lo = std::max(lo, a.s_min), hi = std::min(hi, a.s_max);
       }
       const double moved = *s[i] + excess;
       const double next = std::nextafter(moved, excess > 0.0 ? INFINITY : -INFINITY);

@@ -124,6 +124,16 @@ TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceInTheCaptureAwareModeWithT
   ExpectNoMiss(CompareWithDenseReference("capture, WholeBody", wb, kStates, 214, 2.0, false, CaptureSlack(wb)));
 }
 
+// The mode keeps the true dynamics in r also with the paper's linearized cost (qcqp_problem.h); there the optimum sits
+// on the line r = r_b with s at a bound more often, where c - e1 p rounded an ulp inside the bound once (the line's
+// multiplier then came from the wrong free direction, V' flipped sign between neighbouring u and the search closed on
+// that fake kink: up to 0.86 % above the reference on 25 of 250,000 states; independent review, 2026-12-20)
+TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceInTheCaptureAwareModeWithTheLinearizedForm) {
+  QcqpOptions lin = CaptureOptions();
+  lin.bilinear_form = BilinearForm::kLinearized;
+  ExpectNoMiss(CompareWithDenseReference("capture, linearized", lin, kStates, 216, 2.0, false, CaptureSlack(lin)));
+}
+
 TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceInTheCaptureAwareModeWithSeveralLocalMinima) {
   const QcqpOptions o = CaptureOptions();
   const DenseResult mild = CompareWithDenseReference("capture", o, kStates, 213, 0.5, false, CaptureSlack(o));

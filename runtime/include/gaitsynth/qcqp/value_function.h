@@ -292,7 +292,11 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
       const V inv_e1 = Splat<V>(1.0) / e1;
       const V pa = Max2((c - hi) * inv_e1, a.p_min), pb = Min2((c - lo) * inv_e1, a.p_max);
       p_l = Min2(Max2(-g_l / h_l, pa), pb);
-      s_l = Min2(Max2(c - e1 * p_l, lo), hi);
+      // s at its bound where p_l is the segment end that bound sets: c - e1 p_l only rounds to it (an ulp inside,
+      // the multiplier below would come from the wrong free direction and V' flip sign between neighbouring u)
+      const auto at_s_lo = (p_l >= pb) & ((c - lo) * inv_e1 < a.p_max);
+      const auto at_s_hi = (p_l <= pa) & ((c - hi) * inv_e1 > a.p_min);
+      s_l = Select(at_s_lo, lo, Select(at_s_hi, hi, Min2(Max2(c - e1 * p_l, lo), hi)));
     }
     // (without a line lane every outside lane is beyond everywhere: z1, whatever the rounding of dr1)
     const auto use_1 = need_line ? (outside & (dr1 >= zero)) : outside;
