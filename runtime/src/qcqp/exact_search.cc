@@ -1,6 +1,7 @@
 #include "gaitsynth/qcqp/exact_search.h"
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
 
 #include "gaitsynth/qcqp/value_function.h"
@@ -56,8 +57,8 @@ class GridPoints {
     // (R = 8: 1 miss in 10,000 random states with R = 16, none with 4 or 8; see the option)
     // This also holds for a u_lo just above 0 (t_e just below T_min; measured: u_lo = 1.3e-5, V' from
     // +4e8 to -1.6e8 by u = 0.006, minimum at u = 0.035, missed by the plain grid under a 2 m/s push
-    // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < h counts as degenerate.
-    const bool special_start = u_lo_ < h_ || u_lo_ > P.u_duration_min();
+    // with the WholeBody weights, qcqp_dense_reference_test), so every u_lo < kDegenerateStart counts as degenerate.
+    const bool special_start = u_lo_ < std::min(h_, kDegenerateStart) || u_lo_ > P.u_duration_min();
     frac_ = 1.0;  // R^-n_sub (powers of two: exact)
     if (special_start) {
       const double inv_r = 1.0 / (1 << sub_log2_);
@@ -89,6 +90,14 @@ class GridPoints {
 
  private:
   static constexpr double kMinSubStep = 1e-4;
+  // u_lo below this (or below one grid step h, if smaller) is a degenerate start: the CoP's lever e^u - 1 ~ u is
+  // small, and the dips measured after such a start end by u = 0.035 (above); 0.1 in u (30 ms) is three times that.
+  // Before, every u_lo < h (~0.47) counted: the geometric points cost 4 evaluations in 37 % of the benchmark states
+  // (median 10 -> 7 evaluations). Dense reference (4001 points, as qcqp_dense_reference_test), no miss with 0.1:
+  // 8 configurations x 50,000 random states (defaults, capture mode, WholeBody, both, linearized, capture +
+  // linearized, slow swing limits with and without the mode; pushes up to 2 m/s), and 6 x 30,000 states whose
+  // u_lo lies in [0.1, 0.5) (t_e 30-150 ms before T_min), the range that lost its points (measured 2026-12-20).
+  static constexpr double kDegenerateStart = 0.1;
 
   void MakeGridPoint() noexcept {
     const int j = j_++;

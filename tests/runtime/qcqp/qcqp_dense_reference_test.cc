@@ -27,11 +27,15 @@ struct DenseResult {
 };
 
 // slack: an absolute allowance on top of the relative 1e-9 (the capture-aware mode's penalty of r's rounding)
+// t_e_before_T_min (if > 0): every state's elapsed time is drawn uniformly from [T_min - t_e_before_T_min, T_min - 0.03 s]
 DenseResult CompareWithDenseReference(const char* name, const QcqpOptions& o, int n, unsigned seed, double max_push,
-                                      bool warm, double slack = 0.0) {
+                                      bool warm, double slack = 0.0, double t_e_before_T_min = 0.0) {
   QcqpSolver exact(o);
   DenseResult r;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> before(0.03, std::max(0.03, t_e_before_T_min));
   for (QcqpState st : testing::RandomStates(n, seed, max_push)) {
+    if (t_e_before_T_min > 0.0) st.t_e = o.T_min - before(rng);
     QcqpSolution x;
     QcqpSummary s;
     exact.ResetWarmStart();
@@ -145,6 +149,20 @@ TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceInTheCaptureAwareModeWithS
   ExpectNoMiss(weak_dcm);
   // the generator reaches states with several local minima (under 2 m/s the penalty leaves one)
   EXPECT_GT(mild.multi_minima_states + weak_dcm.multi_minima_states, 0);
+}
+
+// A swing 30-150 ms before T_min starts the search at u_min = omega (T_min - t_e) in [0.1, 0.5): no longer a
+// degenerate start (exact_search.cc, kDegenerateStart; before, every u_min below one grid step, ~0.47, got the
+// geometric start points), with and without the capture-aware mode.
+TEST(QcqpDenseReference, ExactMatchesTheDenseReferenceWhenTheSearchStartsShortlyBeforeTMin) {
+  const DenseResult plain = CompareWithDenseReference("30-150 ms before T_min", QcqpOptions(), 5000, 217, 2.0, false,
+                                                      0.0, 0.15);
+  const QcqpOptions o = CaptureOptions();
+  const DenseResult capture =
+      CompareWithDenseReference("capture, 30-150 ms before T_min", o, 5000, 218, 2.0, false, CaptureSlack(o), 0.15);
+  EXPECT_EQ(plain.misses, 0);
+  EXPECT_LT(plain.worst_excess, 5e-13);  // as above
+  ExpectNoMiss(capture);
 }
 
 // A grid finer than one chunk of the search (64 points, exact_search.cc) carries the last point of a chunk over

@@ -8,7 +8,7 @@ namespace gaitsynth::qcqp {
 // The exact method: with (14) eliminated by t_ch = cosh(u), t_sh = sinh(u), u = omega dT, the
 // problem is min over u in [u_min, u_max] of V(u), V the value of two exact 2-variable box QPs.
 // V is evaluated with dV/du on a uniform grid of at most options.exact_grid_step (plus geometric
-// points after a degenerate start, u_min < one grid step or set by the swing-velocity limits, and
+// points after a degenerate start, u_min < min(0.1, one grid step) or set by the swing-velocity limits, and
 // the kinks of dV/du where s is at the kink's bound at a neighbouring grid point), two values of u
 // per vector pass; every sign change of dV/du from - to + brackets a local minimum, refined by a
 // safeguarded Newton iteration on dV/du with the analytic d2V/du2 (false position / bisection when

@@ -110,7 +110,7 @@ struct QcqpOptions {
   double capture_penalty = 1e14;
 
   // exact method: uniform grid in u = omega dT with at most this spacing (0.5 in u = 150 ms), plus
-  // the kinks of V', geometric points after a degenerate start (u_min below one grid step, or set by
+  // the kinks of V', geometric points after a degenerate start (u_min below 0.1 and one grid step, or set by
   // the swing-velocity limits) and cubic-model splits (exact_search.h). Tested, not proven:
   // qcqp_dense_reference_test finds no worse optimum (> 1e-9 relative) than an independent reference
   // (4001 points in u, golden section around every grid-local minimum) on 3 x 10,000 seeded random
