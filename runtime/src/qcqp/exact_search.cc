@@ -234,6 +234,29 @@ class Search {
     r_->evaluations += 2;
   }
 
+  // V(u), dV/du at one grid point or kink (no curvature: cell ends need none), as EvalTwo with the point twice
+  void EvalOne(double u, double E, Eval* e) noexcept {
+#if defined(__AVX__)
+    const double Einv = 1.0 / E;
+    LaneValue<V4> z;
+    if (two_.capture) {
+      EvalLanes<V4, false, true>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
+    } else {
+      EvalLanes<V4, false>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
+    }
+#else
+    const double Einv = 1.0 / E;
+    LaneValue<V2> z;
+    if (one_.capture) {
+      EvalLanes<V2, false, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
+    } else {
+      EvalLanes<V2, false>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
+    }
+#endif
+    Finish(u, E, Einv, z, 0, e);
+    ++r_->evaluations;
+  }
+
   // Safeguarded Newton on dV/du in [lo, hi] with dV(lo) < 0 <= dV(hi), V smooth inside, from x in
   // (lo, hi): Newton's step with the analytic d2V/du2 while it stays inside the bracket and, after a
   // Newton step, at least halves the step before last; else false position with the Illinois weighting
@@ -528,7 +551,7 @@ void ExactSearch(const QcqpProblem& P, const QcqpOptions& o, double warm_u, Exac
     if (odd) out[jobs] = &g[n], ju[jobs] = us[n], jE[jobs++] = Es[n];
     for (int q = 0; q < m; ++q) out[jobs] = &kinks[q], ju[jobs] = kinks[q].u, jE[jobs++] = std::exp(kinks[q].u);
     for (k = 0; k + 1 < jobs; k += 2) search.EvalTwo(ju[k], jE[k], ju[k + 1], jE[k + 1], out[k], out[k + 1]);
-    if (k < jobs) search.EvalAt(ju[k], jE[k], out[k]);
+    if (k < jobs) search.EvalOne(ju[k], jE[k], out[k]);
     // kinks of later chunks still to be evaluated count against the budget like grid points
     search.SetGridLeft(grid.Remaining() + (P.num_kinks() - next_kink));
     // the cells, kinks merged in
