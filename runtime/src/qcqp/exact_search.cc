@@ -143,15 +143,18 @@ double HermiteRoot(const Eval& a, double ga, const Eval& b, double gb) noexcept 
   return a.u + h * t;
 }
 
+// The lane vector of the search: four lanes on AVX (two points per pass, or one point twice), else two (one point).
+#if defined(__AVX__)
+using SearchLanes = V4;
+#else
+using SearchLanes = V2;
+#endif
+
 // The search state: problem, budget and the best point so far with its minimizers.
 class Search {
  public:
   Search(const QcqpProblem& P, const QcqpOptions& o, ExactSearchResult* r) noexcept : P_(P), o_(o), r_(r) {
-#if defined(__AVX__)
-    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &two_);
-#else
-    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &one_);
-#endif
+    PackAxes(P.axis(0), P.axis(1), P.omega(), P.velocity_relaxed(), &lanes_);
     r_->best.value = INFINITY;
     r_->evaluations = 0;
     r_->budget_exhausted = false;
@@ -176,21 +179,8 @@ class Search {
     double dv;
     const double v = P_.TimeCost(ch, sh, &dv);
     // one point: on AVX the four-lane pass with the point twice (the same operations per lane as a V2)
-#if defined(__AVX__)
-    LaneValue<V4> z;
-    if (two_.capture) {
-      EvalLanes<V4, true, true>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
-    } else {
-      EvalLanes<V4, true>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
-    }
-#else
-    LaneValue<V2> z;
-    if (one_.capture) {
-      EvalLanes<V2, true, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
-    } else {
-      EvalLanes<V2, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
-    }
-#endif
+    LaneValue<SearchLanes> z;
+    Pass<true>(Splat<SearchLanes>(u), Splat<SearchLanes>(E), Splat<SearchLanes>(Einv), &z);
     e->u = u;
     e->value = v + (z.value[0] + z.value[1]);
     e->dvalue = dv + (z.dvalue[0] + z.dvalue[1]);
@@ -211,23 +201,14 @@ class Search {
     const V4 U = {u0, u0, u1, u1}, E = {E0, E0, E1, E1};
     const V4 Einv = 1.0 / E;
     LaneValue<V4> z;
-    if (two_.capture) {
-      EvalLanes<V4, false, true>(two_, U, E, Einv, &z);
-    } else {
-      EvalLanes<V4, false>(two_, U, E, Einv, &z);
-    }
+    Pass<false>(U, E, Einv, &z);
     Finish(u0, E0, Einv[0], z, 0, e0);
     Finish(u1, E1, Einv[2], z, 2, e1);
 #else
     LaneValue<V2> z0, z1;
     const double Einv0 = 1.0 / E0, Einv1 = 1.0 / E1;
-    if (one_.capture) {
-      EvalLanes<V2, false, true>(one_, Splat<V2>(u0), Splat<V2>(E0), Splat<V2>(Einv0), &z0);
-      EvalLanes<V2, false, true>(one_, Splat<V2>(u1), Splat<V2>(E1), Splat<V2>(Einv1), &z1);
-    } else {
-      EvalLanes<V2, false>(one_, Splat<V2>(u0), Splat<V2>(E0), Splat<V2>(Einv0), &z0);
-      EvalLanes<V2, false>(one_, Splat<V2>(u1), Splat<V2>(E1), Splat<V2>(Einv1), &z1);
-    }
+    Pass<false>(Splat<V2>(u0), Splat<V2>(E0), Splat<V2>(Einv0), &z0);
+    Pass<false>(Splat<V2>(u1), Splat<V2>(E1), Splat<V2>(Einv1), &z1);
     Finish(u0, E0, Einv0, z0, 0, e0);
     Finish(u1, E1, Einv1, z1, 0, e1);
 #endif
@@ -236,23 +217,9 @@ class Search {
 
   // V(u), dV/du at one grid point or kink (no curvature: cell ends need none), as EvalTwo with the point twice
   void EvalOne(double u, double E, Eval* e) noexcept {
-#if defined(__AVX__)
     const double Einv = 1.0 / E;
-    LaneValue<V4> z;
-    if (two_.capture) {
-      EvalLanes<V4, false, true>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
-    } else {
-      EvalLanes<V4, false>(two_, Splat<V4>(u), Splat<V4>(E), Splat<V4>(Einv), &z);
-    }
-#else
-    const double Einv = 1.0 / E;
-    LaneValue<V2> z;
-    if (one_.capture) {
-      EvalLanes<V2, false, true>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
-    } else {
-      EvalLanes<V2, false>(one_, Splat<V2>(u), Splat<V2>(E), Splat<V2>(Einv), &z);
-    }
-#endif
+    LaneValue<SearchLanes> z;
+    Pass<false>(Splat<SearchLanes>(u), Splat<SearchLanes>(E), Splat<SearchLanes>(Einv), &z);
     Finish(u, E, Einv, z, 0, e);
     ++r_->evaluations;
   }
@@ -479,23 +446,23 @@ class Search {
     }
   }
 
-  // the capture-aware mode is on (else no lane is ever penalized)
-  bool capture_mode() const noexcept {
-#if defined(__AVX__)
-    return two_.capture;
-#else
-    return one_.capture;
-#endif
+  // one pass of EvalLanes over the packed axes, in the mode's variant (V = SearchLanes)
+  template <bool kCurvature, class V>
+  void Pass(V U, V E, V Einv, LaneValue<V>* z) const noexcept {
+    if (lanes_.capture) {
+      EvalLanes<V, kCurvature, true>(lanes_, U, E, Einv, z);
+    } else {
+      EvalLanes<V, kCurvature>(lanes_, U, E, Einv, z);
+    }
   }
+
+  // the capture-aware mode is on (else no lane is ever penalized)
+  bool capture_mode() const noexcept { return lanes_.capture; }
 
   const QcqpProblem& P_;
   const QcqpOptions& o_;
   ExactSearchResult* r_;
-#if defined(__AVX__)
-  AxisLanes<V4> two_;
-#else
-  AxisLanes<V2> one_;
-#endif
+  AxisLanes<SearchLanes> lanes_;
   int grid_left_ = 0;  // grid points and kinks not yet evaluated
   bool cut_ = false;   // refinement wanted an evaluation beyond the budget
 };
