@@ -234,7 +234,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   LaneMask<V> on_line{}, line_s_bound{}, at_one{};
   out->capture_regime = zero;
   // the capture branch runs only when some lane's box QP optimum is outside the region (else it is the optimum)
-  bool cap_on = false, need_line = false;
+  bool cap_on = false;
   LaneMask<V> beyond_hi{}, beyond_lo{}, outside{};
   bool need_full = false;
   if constexpr (kCapture) {
@@ -275,14 +275,10 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     const auto use_1b = p1_out & (~s1_out | (f1b < f1a));
     const V s1 = Select(use_1b, s1b, s1a), p1 = Select(use_1b, p1b, p1a);
     const V dr1 = (a.xi_t * E - e1 * p1 - s1 - r_b) * sgn;  // >= 0: z1 stays beyond r_b
-    // a lane whose box lies beyond r_b at every (s, p) (r is affine in them, e1 >= 0: its extremes at the corners)
-    // has its optimum at z1 (dr1 >= 0): the line is needed only if some other lane is outside
-    const V r_max = a.xi_t * E - e1 * a.p_min - lo, r_min = a.xi_t * E - e1 * a.p_max - hi;
-    const auto beyond_everywhere = (r_min > a.cap_hi) | (r_max < a.cap_lo);
-    const auto maybe_line = outside & ~beyond_everywhere;
-    need_line = AnyLane<V>(maybe_line);
+    // (a lane whose box lies beyond r_b at every (s, p) has its optimum at z1, dr1 >= 0; this path runs because some
+    // other lane is outside, need_full)
     V s_l = zero, p_l = zero;
-    if (need_line) {
+    {
       // the line r = r_b: s = c - e1 p, the cost's 1-D minimum in p on the segment inside the box (at e1 = 0, where
       // p has no effect on r, the NaN and infinite ends fall back on the p box: Max2 / Min2 return their second
       // argument)
@@ -298,8 +294,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
       const auto at_s_hi = (p_l <= pa) & ((c - hi) * inv_e1 > a.p_min);
       s_l = Select(at_s_lo, lo, Select(at_s_hi, hi, Min2(Max2(c - e1 * p_l, lo), hi)));
     }
-    // (without a line lane every outside lane is beyond everywhere: z1, whatever the rounding of dr1)
-    const auto use_1 = need_line ? (outside & (dr1 >= zero)) : outside;
+    const auto use_1 = outside & (dr1 >= zero);
     on_line = outside & ~use_1;
     s = Select(use_1, s1, Select(on_line, s_l, s));
     p = Select(use_1, p1, Select(on_line, p_l, p));
@@ -335,7 +330,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
   // dF/ds of the smooth cost; with the capture penalty, dF/ds - lam is the multiplier of an active s bound
   const V f_s = a.sigma_s * r_s + sc * a.a_c * r_c + sb * a.a_b * r_b;
   V f_p = zero;
-  if (need_line) {
+  if (need_full) {
     f_p = a.sigma_p * p + sc * b_c * r_c + scd * b_cd * r_cd + sb * b_b * r_b;
     // on the line: lam from the free direction (s free: dF/ds = lam; s at a bound: dF/dp = lam e1), within the
     // penalty's subdifferential [0, sigma_cap] sgn
@@ -391,7 +386,7 @@ inline void EvalLanes(const AxisLanes<V>& a, V u, V E, V Ei, LaneValue<V>* out) 
     const V s_only = F_uu - F_us * F_us * a.inv_h_ss;
     const V p_only = G_uu - G_up * G_up * inv_h_pp;
     V d2 = Select(s_free, Select(p_free, both, s_only), Select(p_free, p_only, G_uu));
-    if (need_line) {
+    if (need_full) {
       // on the line r = r_b (lam from stationarity, the penalty's value 0 along it). s free: s = c(u) - e1 p with
       // ds/du = d2s/du2 = ws, ds/dp = -e1, d2s/du dp = -E; the reduced G(u, p) = f(s(u, p), p, u) gives
       // G_uu - G_up^2 / G_pp (p free) or G_uu (p at a bound). s at a bound moving by w: p = (xi_t E - r_b - s)/e1,
